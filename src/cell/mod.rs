@@ -1,0 +1,201 @@
+//! The cell model: the robot's kinematics, the gripper, the camera mount, the part, the key
+//! poses, and the collision world built from them (paper sections 3 and 7).
+//!
+//! Frames: the cell frame is the robot's URDF `base_link` (REP-103), written `base` in pose
+//! names (`T_base_tool0`); the UR controller's base (DH frame 0) is `dh0`.
+
+mod build;
+pub mod collision;
+mod error;
+pub mod gripper;
+pub mod selfcheck;
+pub mod shape;
+pub mod summary;
+pub mod tool_bodies;
+mod urdf_geometry;
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+pub use build::rest_transform;
+pub use collision::{Clearance, CollisionPair, CollisionWorld, MotionCheck, Obstacle};
+pub use error::CellError;
+pub use gripper::GripperModel;
+pub use shape::ConvexShape;
+
+use crate::config::schema::{CellFile, GraspSpec};
+use crate::config::{EmbeddedResources, Resources, default_cell_file};
+use crate::geometry::{MassProperties, TriMesh};
+use crate::kinematics::{JointVector, SerialChain, UrModel};
+
+/// Limits of one joint as the planner uses them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointLimits {
+    pub name: String,
+    pub lower_rad: f64,
+    pub upper_rad: f64,
+    pub vmax_rad_s: f64,
+    pub amax_rad_s2: f64,
+}
+
+/// The arm: URDF chain for FK and collision, analytic IK, limits.
+#[derive(Debug, Clone)]
+pub struct RobotModel {
+    pub chain: Arc<SerialChain>,
+    pub ik: UrModel,
+    /// `T_base_dh0`: the IK model's frame 0 in the cell frame (a pi turn about z for UR URDFs).
+    pub t_base_dh0: Isometry3<f64>,
+    pub limits: [JointLimits; 6],
+    /// Chain index of the flange link (`tool0`).
+    pub tool_link: usize,
+    /// For each joint, the chain index of the link it moves.
+    pub joint_links: [usize; 6],
+}
+
+impl RobotModel {
+    /// `T_base_tool0` at `q`.
+    pub fn fk_tool0(&self, q: &JointVector) -> Isometry3<f64> {
+        self.chain.fk(q, self.tool_link)
+    }
+
+    /// Every configuration within the joint limits that puts the flange at `t_base_tool0`,
+    /// the 2*pi-shifted copies included.
+    pub fn ik_tool0(&self, t_base_tool0: &Isometry3<f64>) -> Vec<JointVector> {
+        let t_dh0_tool0 = self.t_base_dh0.inverse() * t_base_tool0;
+        let limits: [(f64, f64); 6] =
+            std::array::from_fn(|j| (self.limits[j].lower_rad, self.limits[j].upper_rad));
+        let mut out = Vec::new();
+        self.ik.ik_within_limits(&t_dh0_tool0, &limits, &mut out);
+        out
+    }
+
+    /// The distinct arm configurations (shoulder, elbow, wrist branches; angles in (-pi, pi])
+    /// that put the flange at `t_base_tool0`.
+    pub fn ik_branches(&self, t_base_tool0: &Isometry3<f64>) -> Vec<JointVector> {
+        let t_dh0_tool0 = self.t_base_dh0.inverse() * t_base_tool0;
+        self.ik.ik(&t_dh0_tool0).iter().map(|s| s.q).collect()
+    }
+}
+
+/// The part: its mesh (metres, part frame), mass properties and convex hull.
+#[derive(Debug, Clone)]
+pub struct PartModel {
+    pub name: String,
+    pub mesh: TriMesh,
+    pub mass: MassProperties,
+    pub hull: Arc<ConvexShape>,
+}
+
+/// A whole cell, ready for kinematic and collision queries.
+#[derive(Debug, Clone)]
+pub struct Cell {
+    /// The configuration it was built from.
+    pub file: CellFile,
+    /// Where that configuration came from (shown in reports).
+    pub source: String,
+    pub robot: RobotModel,
+    pub gripper: GripperModel,
+    pub part: PartModel,
+    pub t_tool0_camera: Isometry3<f64>,
+    pub t_base_table: Isometry3<f64>,
+    pub t_base_fixture: Isometry3<f64>,
+    /// Placing pose PP: `T_fixture_part`.
+    pub t_fixture_part_pp: Isometry3<f64>,
+    /// Image capture pose ICP: `T_base_tool0`.
+    pub t_base_tool0_icp: Isometry3<f64>,
+    pub safety_distance_m: f64,
+    pub contact_clearance_m: f64,
+    /// Solid pairs found within the safety distance in every sampled configuration, and
+    /// therefore allowed (listed in the summary).
+    pub auto_allowed: Vec<(String, String)>,
+    /// The collision world with the gripper at its travel opening and nothing carried.
+    pub world: CollisionWorld,
+}
+
+impl Cell {
+    /// Builds a cell from a parsed file; `source` is the file's key in `resources`, against
+    /// which its relative paths are resolved.
+    ///
+    /// # Errors
+    /// A [`CellError`] naming the file or key at fault: a URDF or mesh that does not load, a
+    /// chain that is not a 6-axis arm, an IK model that does not match the URDF, a gripper
+    /// opening outside the stroke, a part mesh in the wrong unit.
+    pub fn build(
+        file: &CellFile,
+        source: &str,
+        resources: &dyn Resources,
+    ) -> Result<Cell, CellError> {
+        build::build(file, source, resources)
+    }
+
+    /// The embedded default cell.
+    pub fn default_cell() -> Result<Cell, CellError> {
+        let file = default_cell_file()?;
+        Cell::build(&file, crate::config::DEFAULT_CELL_FILE, &EmbeddedResources)
+    }
+
+    /// `T_tool0_tcp`.
+    pub fn t_tool0_tcp(&self) -> Isometry3<f64> {
+        self.gripper.t_tool0_tcp()
+    }
+
+    /// The flange pose that puts the TCP at `t_base_tcp`.
+    pub fn tool0_for_tcp(&self, t_base_tcp: &Isometry3<f64>) -> Isometry3<f64> {
+        t_base_tcp * self.t_tool0_tcp().inverse()
+    }
+
+    /// `T_base_part` of a part resting on the table at `(x, y)` metres in the table frame,
+    /// turned by `yaw_rad` about the vertical, on the face whose outward normal is `rest_normal`.
+    pub fn part_on_table(
+        &self,
+        x_m: f64,
+        y_m: f64,
+        yaw_rad: f64,
+        rest_normal: &Vector3<f64>,
+    ) -> Isometry3<f64> {
+        let place = Isometry3::from_parts(
+            Translation3::new(x_m, y_m, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad),
+        );
+        self.t_base_table * place * rest_transform(&self.part, rest_normal)
+    }
+
+    /// The collision world with the gripper at `opening_m` and, if given, the part carried at
+    /// `t_tcp_part` (which may touch the gripper).
+    pub fn world_with(
+        &self,
+        opening_m: f64,
+        t_tcp_part: Option<&Isometry3<f64>>,
+    ) -> Result<CollisionWorld, CellError> {
+        let mut world = self.world.clone();
+        world.replace_bodies(
+            tool_bodies::GRIPPER,
+            tool_bodies::gripper_bodies(&self.robot, &self.gripper, opening_m)?,
+        );
+        if let Some(t_tcp_part) = t_tcp_part {
+            let t_tool0_part = self.t_tool0_tcp() * t_tcp_part;
+            world.replace_bodies(
+                tool_bodies::PART,
+                vec![tool_bodies::part_body(
+                    &self.robot,
+                    &self.part,
+                    &t_tool0_part,
+                )],
+            );
+            world.allow(tool_bodies::PART, tool_bodies::GRIPPER);
+            world.allow(tool_bodies::PART, tool_bodies::CAMERA);
+        }
+        Ok(world)
+    }
+
+    /// A part lying at `t_base_part` as an obstacle (its convex hull), named `part_<id>`.
+    pub fn part_obstacle(&self, id: usize, t_base_part: &Isometry3<f64>) -> Obstacle {
+        Obstacle::new(format!("part_{id}"), (*self.part.hull).clone(), t_base_part)
+    }
+
+    /// `T_part_tcp` of a grasp.
+    pub fn t_part_tcp(grasp: &GraspSpec) -> Isometry3<f64> {
+        crate::config::iso_from_pose(&grasp.t_part_tcp)
+    }
+}

@@ -1,0 +1,147 @@
+//! Convex collision shapes and the conversion from nalgebra (f64, kinematics) to parry3d's glam
+//! types (f32, collision). The conversion happens here and only here.
+//!
+//! f32 is ample for collision in a cell of a few metres: its resolution there is below 1 um,
+//! three orders of magnitude under the 4 mm safety distance.
+
+use nalgebra::{Isometry3, Point3};
+use parry3d::glamx::{Mat3, Quat, Vec3};
+use parry3d::math::Pose;
+use parry3d::shape::{ConvexPolyhedron, Cuboid, SupportMap};
+
+/// A convex solid the collision world can test with GJK.
+#[derive(Debug, Clone)]
+pub enum ConvexShape {
+    Cuboid(Cuboid),
+    Hull(ConvexPolyhedron),
+}
+
+impl ConvexShape {
+    /// A box with the given full size in metres, centred at its frame's origin.
+    pub fn cuboid(size_m: [f64; 3]) -> ConvexShape {
+        ConvexShape::Cuboid(Cuboid::new(Vec3::new(
+            size_m[0] as f32 / 2.0,
+            size_m[1] as f32 / 2.0,
+            size_m[2] as f32 / 2.0,
+        )))
+    }
+
+    /// The convex hull of `points` (metres, in the shape's frame); `None` when the points are
+    /// fewer than four or flat.
+    pub fn hull(points: &[Point3<f64>]) -> Option<ConvexShape> {
+        let pts: Vec<Vec3> = points.iter().map(vec_from_point).collect();
+        ConvexPolyhedron::from_convex_hull(&pts).map(ConvexShape::Hull)
+    }
+
+    /// The shape as GJK sees it.
+    pub fn support_map(&self) -> &dyn SupportMap {
+        match self {
+            ConvexShape::Cuboid(c) => c,
+            ConvexShape::Hull(h) => h,
+        }
+    }
+
+    /// The box (centre, half extents) that bounds the shape in its own frame.
+    pub fn local_box(&self) -> LocalBox {
+        match self {
+            ConvexShape::Cuboid(c) => LocalBox {
+                centre: Vec3::ZERO,
+                half: c.half_extents,
+            },
+            ConvexShape::Hull(h) => {
+                let mut lo = Vec3::splat(f32::INFINITY);
+                let mut hi = Vec3::splat(f32::NEG_INFINITY);
+                for p in h.points() {
+                    lo = lo.min(*p);
+                    hi = hi.max(*p);
+                }
+                LocalBox {
+                    centre: (lo + hi) * 0.5,
+                    half: (hi - lo) * 0.5,
+                }
+            }
+        }
+    }
+
+    /// The largest distance of any point of the shape from its frame's origin, metres.
+    pub fn radius_about_origin(&self) -> f32 {
+        match self {
+            ConvexShape::Cuboid(c) => c.half_extents.length(),
+            ConvexShape::Hull(h) => h.points().iter().map(|p| p.length()).fold(0.0, f32::max),
+        }
+    }
+
+    /// Vertices of the shape in its own frame (the eight corners for a box).
+    pub fn vertices(&self) -> Vec<Vec3> {
+        match self {
+            ConvexShape::Cuboid(c) => {
+                let h = c.half_extents;
+                (0..8)
+                    .map(|i| {
+                        Vec3::new(
+                            if i & 1 == 0 { -h.x } else { h.x },
+                            if i & 2 == 0 { -h.y } else { h.y },
+                            if i & 4 == 0 { -h.z } else { h.z },
+                        )
+                    })
+                    .collect()
+            }
+            ConvexShape::Hull(h) => h.points().to_vec(),
+        }
+    }
+}
+
+/// An oriented bounding box in a shape's frame: centre and half extents.
+#[derive(Debug, Clone, Copy)]
+pub struct LocalBox {
+    pub centre: Vec3,
+    pub half: Vec3,
+}
+
+/// An axis-aligned box in the cell frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Aabb {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// The world AABB of `local` seen through `pose`.
+    pub fn of_box(pose: &Pose, local: &LocalBox) -> Aabb {
+        let centre = pose.transform_point(local.centre);
+        let m = Mat3::from_quat(pose.rotation);
+        let half = Vec3::new(
+            m.row(0).abs().dot(local.half),
+            m.row(1).abs().dot(local.half),
+            m.row(2).abs().dot(local.half),
+        );
+        Aabb {
+            min: centre - half,
+            max: centre + half,
+        }
+    }
+
+    /// A lower bound on the distance between anything inside `self` and anything inside
+    /// `other` (0 when they overlap).
+    pub fn distance(&self, other: &Aabb) -> f32 {
+        let gap = (other.min - self.max)
+            .max(self.min - other.max)
+            .max(Vec3::ZERO);
+        gap.length()
+    }
+}
+
+/// parry's pose of a nalgebra isometry (rounded to f32).
+pub fn pose_from_iso(iso: &Isometry3<f64>) -> Pose {
+    let q = iso.rotation.quaternion().coords;
+    let t = iso.translation.vector;
+    Pose::from_parts(
+        Vec3::new(t.x as f32, t.y as f32, t.z as f32),
+        Quat::from_xyzw(q.x as f32, q.y as f32, q.z as f32, q.w as f32).normalize(),
+    )
+}
+
+/// parry's point of a nalgebra point (rounded to f32).
+pub fn vec_from_point(p: &Point3<f64>) -> Vec3 {
+    Vec3::new(p.x as f32, p.y as f32, p.z as f32)
+}

@@ -1,0 +1,22 @@
+//! pickcell: a cell controller for 2D-vision-guided robotic pick-and-place.
+//!
+//! Parts tipped in bulk onto a backlit vibratory light table are recognised by their stable
+//! resting pose, localised, picked by a UR arm with a two-finger gripper and placed into a
+//! press fixture behind an obstacle wall. The method follows the paper in
+//! `shared/paper/pick-and-place-planning.txt`; `shared/docs/architecture.md` maps its steps to
+//! the modules below. The modules before `cell` do no I/O beyond reading the files they are
+//! handed, so the daemon, the simulator, the tests and the benchmarks all run the same code.
+//!
+//! - [`geometry`]: triangle meshes (STL, OBJ), mass properties, convex hulls.
+//! - [`kinematics`]: forward kinematics from a URDF, analytic inverse kinematics of the UR family.
+//! - [`config`]: the serde schema of a cell, its validation, the embedded default cell.
+//! - [`cell`]: the collision world (robot links, gripper, static cell, parts) on parry3d.
+//! - [`motion`]: the joint-space time model and motion primitives.
+//! - [`vision`]: the camera model (pinhole, Brown-Conrady distortion).
+
+pub mod cell;
+pub mod config;
+pub mod geometry;
+pub mod kinematics;
+pub mod motion;
+pub mod vision;

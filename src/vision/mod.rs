@@ -1,0 +1,6 @@
+//! Vision: the camera model now; thresholding, markers, matching and localisation come with
+//! the perception pipeline (paper 6.1).
+
+pub mod camera;
+
+pub use camera::PinholeCamera;
