@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 use pickcell::cell::selfcheck::check_cell;
 use pickcell::cell::summary::summary_text;
 use pickcell::cell::{Cell, CellError};
-use pickcell::config::{EmbeddedResources, file_resources_for, load_cell_file};
+use pickcell::config::EmbeddedResources;
 
 #[derive(Parser)]
 #[command(
@@ -63,23 +63,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 fn load(file: Option<PathBuf>) -> Result<Cell, CellError> {
     match file {
         None => Cell::default_cell(),
-        Some(path) => {
-            let (resources, name) = file_resources_for(&path);
-            let text = std::fs::read_to_string(&path).map_err(|source| {
-                pickcell::config::ConfigError::Io {
-                    path: path.display().to_string(),
-                    source,
-                }
-            })?;
-            let parsed = load_cell_file(&text, &path.display().to_string())?;
-            Cell::build(&parsed, &name, &resources).map_err(|e| match e {
-                CellError::Config(c) => CellError::Config(c),
-                other => CellError::Invalid {
-                    key: path.display().to_string(),
-                    reason: other.to_string(),
-                },
-            })
-        }
+        Some(path) => Cell::from_path(&path),
     }
 }
 

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use pickcell::geometry::{
-    ConvexHull, GeometryError, MeshFormat, TriMesh, convex_hull, load_mesh, mass_properties,
-    parse_mesh, parse_mesh_with_report,
+    ConvexHull, GeometryError, HULL_TOLERANCE_REL, MeshFormat, TriMesh, convex_hull, load_mesh,
+    mass_properties, parse_mesh, parse_mesh_with_report,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -83,11 +83,17 @@ fn assert_contains(hull: &ConvexHull, points: &[Point3<f64>], tol: f64) {
     }
 }
 
+/// Closed, genus 0, and convex: every vertex is behind every face (to 1e-10 of the size).
 fn assert_valid_hull(hull: &ConvexHull) {
+    assert_valid_hull_to(hull, 1e-10);
+}
+
+fn assert_valid_hull_to(hull: &ConvexHull, rel_tol: f64) {
     assert!(hull.as_trimesh().is_closed());
     // Euler for a triangulated sphere: V - E + F = 2 with E = 3F/2.
     assert_eq!(2 * hull.vertices.len(), 4 + hull.triangles.len());
-    assert_contains(hull, &hull.vertices, 1e-12);
+    let (lo, hi) = hull.as_trimesh().aabb();
+    assert_contains(hull, &hull.vertices, rel_tol * (hi - lo).amax());
 }
 
 // ---------------------------------------------------------------- closed form: boxes
@@ -473,6 +479,19 @@ fn round_trip_binary_ascii_stl_and_obj() {
 }
 
 #[test]
+fn binary_stl_with_solid_header_and_text_like_body() {
+    // SolidWorks-style header "solid ..." and coordinates whose bytes are all < 0x80 (0, 0.5,
+    // 2, 3 as f32), so the whole file is valid UTF-8 without a newline: stl_io 0.11 takes it
+    // for ASCII and fails; the size (84 + 50 n) says binary.
+    let mesh = cuboid(2.0, 3.0, 0.5);
+    let bytes = write_binary_stl(&mesh, b"solid box");
+    assert!(std::str::from_utf8(&bytes).is_ok() && !bytes.contains(&b'\n'));
+    let loaded = parse_mesh(&bytes, MeshFormat::Stl, "box.STL", 1.0).unwrap();
+    assert_eq!(corner_soup(&loaded), corner_soup(&mesh));
+    assert!(rel_err(mass_properties(&loaded, 1.0).unwrap().volume_m3, 3.0) < 1e-15);
+}
+
+#[test]
 fn obj_polygons_relative_indices_and_attributes() {
     // A 2 x 2 x 2 cube as quads in three index styles, with normals/texcoords and comments.
     let obj = "mtllib x.mtl\n\
@@ -608,7 +627,103 @@ fn parts_match_trimesh_reference() {
             want_hull["triangles"].as_u64().unwrap(),
             "{file}"
         );
+        // Planar facets: trimesh groups coplanar hull triangles with its own heuristic, so
+        // the count is compared only where it is well defined, i.e. the same over a wide
+        // range of angle tolerances. featuretype (11) and the ring terminal (160, the 64-gon
+        // rims give facets 5.6 degrees apart) have a plateau from 1e-7 to 1e-3 rad;
+        // idler_riser does not (246 at 1e-9 rad, 217 at 1e-6, 182 at 1e-4, 178 at 1e-2: its
+        // arcs are tessellated finely and rounded to f32), so there only the hull volume,
+        // vertex and triangle counts above are compared.
+        let facets: Vec<usize> = [1e-7, 1e-6, 1e-5, 1e-4, 1e-3]
+            .iter()
+            .map(|&tol| hull.coplanar_facets(tol).len())
+            .collect();
+        let well_defined = facets.iter().all(|&n| n == facets[0]);
+        assert_eq!(
+            well_defined,
+            !file.ends_with("idler_riser.STL"),
+            "{file}: {facets:?}"
+        );
+        if well_defined {
+            assert_eq!(
+                facets[0] as u64,
+                want_hull["facets"].as_u64().unwrap(),
+                "{file}"
+            );
+        }
     }
+}
+
+#[test]
+fn near_duplicate_vertices_weld_but_real_gaps_stay_open() {
+    // CAD noise: a coordinate that should be 0 written as 1e-16 in one triangle, -3e-17 in
+    // the next. Closed after loading; a gap of one f32 step at 1.0 (1.2e-7) stays a gap.
+    let cube = cuboid(1.0, 1.0, 1.0);
+    // Nudge the x of triangle 0's first corner, which is 0.
+    assert_eq!(cube.vertices[cube.triangles[0][0] as usize].x, 0.0);
+    let noisy = |eps: f32| -> Vec<u8> {
+        let mut bytes = write_binary_stl(&cube, b"noisy");
+        bytes[84 + 12..84 + 16].copy_from_slice(&eps.to_le_bytes());
+        bytes
+    };
+    let closed = parse_mesh(&noisy(1e-16), MeshFormat::Stl, "noisy.stl", 1.0).unwrap();
+    assert!(closed.is_closed());
+    assert_eq!(closed.vertices.len(), 8);
+    let (gap, report) =
+        parse_mesh_with_report(&noisy(1.2e-7), MeshFormat::Stl, "gap.stl", 1.0).unwrap();
+    assert!(report.weld_tolerance_m < 1.2e-7 && report.weld_tolerance_m > 1e-12);
+    assert_eq!(gap.vertices.len(), 9);
+    assert!(!gap.is_closed());
+    let err = mass_properties(&gap, 1000.0).unwrap_err().to_string();
+    assert!(err.starts_with("mesh is not closed"), "{err}");
+}
+
+#[test]
+fn hull_survives_degenerate_clouds() {
+    // Small integer lattices (massively coplanar and collinear), points on a few planes,
+    // points on three stacked 12-gons (a tessellated barrel): every hull that comes back
+    // must be valid and contain all points.
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let mut built = 0;
+    for case in 0..600 {
+        let n = rng.random_range(4..60);
+        let pts: Vec<Point3<f64>> = (0..n)
+            .map(|_| match case % 3 {
+                0 => {
+                    Point3::new(
+                        f64::from(rng.random_range(0..3u8)),
+                        f64::from(rng.random_range(0..3u8)),
+                        f64::from(rng.random_range(0..3u8)),
+                    ) * 0.001
+                }
+                1 => {
+                    let (u, v): (f64, f64) = (rng.random(), rng.random());
+                    match rng.random_range(0..3) {
+                        0 => Point3::new(u, v, 0.0),
+                        1 => Point3::new(u, 0.0, v),
+                        _ => Point3::new(u, v, 1.0 - u),
+                    }
+                }
+                _ => {
+                    let k = f64::from(rng.random_range(0..12u8)) * PI / 6.0;
+                    let z = f64::from(rng.random_range(0..3u8)) - 1.0;
+                    let r = (1.0f64 - z * z * 0.5).sqrt();
+                    Point3::new(r * k.cos(), r * k.sin(), z) * 0.01 + Vector3::new(3.0, 2.0, 1.0)
+                }
+            })
+            .collect();
+        match convex_hull(&pts) {
+            Ok(hull) => {
+                built += 1;
+                assert_valid_hull(&hull);
+                let (lo, hi) = hull.as_trimesh().aabb();
+                assert_contains(&hull, &pts, 1e-10 * (hi - lo).amax());
+            }
+            Err(GeometryError::HullDegenerate { .. }) => {}
+            Err(e) => panic!("case {case}: {e}"),
+        }
+    }
+    assert!(built > 400, "{built}");
 }
 
 // ---------------------------------------------------------------- bad input
@@ -668,6 +783,11 @@ fn empty_and_header_only_files() {
     ));
     let short = stl_err(&header[..60], "short.stl").to_string();
     assert!(short.starts_with("short.stl: only 60 bytes"), "{short}");
+    assert!(short.ends_with("does not start with 'solid', so it is not ASCII STL either"));
+    // ASCII padded with NULs at the end (some tools do) is still ASCII.
+    let mut padded = ASCII_TRIANGLE.as_bytes().to_vec();
+    padded.extend([0u8; 37]);
+    assert!(parse_mesh(&padded, MeshFormat::Stl, "p.stl", 1.0).is_ok());
     assert_eq!(
         stl_err(b"solid empty\nendsolid empty\n", "s.stl").to_string(),
         "s.stl: no triangles"
@@ -861,7 +981,8 @@ fn mass_properties_rejects_open_inverted_and_bad_density() {
         mass_properties(&bad_index, 1.0),
         Err(GeometryError::InvalidIndex { index: 99, .. })
     ));
-    assert!(mass_properties(&TriMesh::default(), 1.0).is_err());
+    let empty = mass_properties(&TriMesh::default(), 1.0).unwrap_err();
+    assert_eq!(empty.to_string(), "mesh: no triangles");
 }
 
 #[test]
@@ -927,7 +1048,7 @@ fn hostile_bytes(rng: &mut ChaCha8Rng, case: usize) -> Vec<u8> {
         b"f",
         b"3/1/2",
     ];
-    match case % 4 {
+    match case % 6 {
         0 => (0..len).map(|_| rng.random()).collect(),
         1 => {
             let mut out = b"solid x\n".to_vec();
@@ -953,6 +1074,26 @@ fn hostile_bytes(rng: &mut ChaCha8Rng, case: usize) -> Vec<u8> {
             out.extend(count.to_le_bytes());
             out.extend((0..body).map(|_| rng.random::<u8>()));
             out
+        }
+        4 | 5 => {
+            // A valid ASCII STL or OBJ cube, cut short and with a few bytes changed: most of
+            // it parses, so the errors come from deep inside.
+            let cube = cuboid(0.01, 0.02, 0.03);
+            let mut text = if case % 6 == 4 {
+                write_ascii_stl(&cube).into_bytes()
+            } else {
+                write_obj(&cube).into_bytes()
+            };
+            text.truncate(len.max(text.len() / 2));
+            for _ in 0..rng.random_range(0..4) {
+                if !text.is_empty() {
+                    let i = rng.random_range(0..text.len());
+                    text[i] = *b"0123456789.-e /\nfv#"
+                        .get(rng.random_range(0..20))
+                        .unwrap_or(&b' ');
+                }
+            }
+            text
         }
         _ => {
             // Binary with small coordinates (finite, mostly non-degenerate) and garbage tail.
@@ -991,7 +1132,9 @@ fn random_byte_strings_never_panic() {
                     let _ = mesh.aabb();
                     let _ = mass_properties(&mesh, 1000.0);
                     if let Ok(hull) = mesh.convex_hull() {
-                        assert_valid_hull(&hull);
+                        // Random f32 coordinates span up to 70 orders of magnitude; the hull
+                        // then promises only its documented 1e-8 of the size.
+                        assert_valid_hull_to(&hull, 100.0 * HULL_TOLERANCE_REL);
                         let _ = hull.coplanar_facets(1e-6);
                     }
                 }

@@ -93,6 +93,11 @@ fn margins(m: &UrModel, q: &JointVector) -> (f64, f64, f64) {
     (q[4].sin().abs(), q[2].sin().abs(), shoulder)
 }
 
+thread_local! {
+    /// Largest FK(IK) residual (m or rad) seen by `check_solutions` on this test's thread.
+    static WORST_FK: std::cell::Cell<f64> = const { std::cell::Cell::new(0.0) };
+}
+
 /// Asserts every solution is finite, in (-pi, pi], and reproduces `t` within 1e-9 m / rad.
 fn check_solutions(
     m: &UrModel,
@@ -108,6 +113,7 @@ fn check_solutions(
             s.q
         );
         let (dt, dr) = pose_error(&dh_fk(m, &s.q), t);
+        WORST_FK.with(|w| w.set(w.get().max(dt).max(dr)));
         assert!(
             dt <= 1e-9 && dr <= 1e-9,
             "{}: q {q:?} -> {:?}: {dt:e} m, {dr:e} rad",
@@ -192,6 +198,7 @@ fn ik_exact_singular_configurations() {
             sols.iter()
                 .any(|s| s.wrist_singular && s.q[5] == 0.0 && max_diff(&s.q, &[0.0; 6]) <= 1e-9)
         );
+        let (mut moved_q6, mut wrist_cases) = (0, 0);
         for _ in 0..2_000 {
             let base = random_q(&mut rng);
             // Wrist: q5 = 0 or pi. Only q4 +- q6 is determined and q234 may move along the
@@ -203,17 +210,26 @@ fn ik_exact_singular_configurations() {
                 // The generating shoulder branch is singular (merged wrist pair, q6 = 0); the
                 // other one generally is not.
                 let singular: Vec<_> = sols.iter().filter(|s| s.wrist_singular).collect();
-                assert!(
-                    !singular.is_empty() && singular.len() <= 2,
-                    "{}: {q:?} -> {sols:?}",
-                    m.name
-                );
+                // q6 = 0 unless that is out of reach; then the arm is at full stretch/fold.
                 assert!(
                     singular
                         .iter()
-                        .all(|s| s.q[5] == 0.0 && angle_diff(s.q[4], q5) < 1e-9)
+                        .all(|s| (s.q[5] == 0.0 || s.elbow_singular)
+                            && angle_diff(s.q[4], q5) < 1e-9)
                 );
-                assert!(sols.len() <= 6);
+                // Close to a shoulder singularity q1 carries noise / margin, which leaves
+                // |sin q5| above WRIST_SINGULAR_EPS: only FK is asserted there.
+                let (_, _, sh) = margins(&m, &q);
+                if sh > 1e-3 {
+                    assert!(
+                        !singular.is_empty() && singular.len() <= 2,
+                        "{}: {q:?} -> {sols:?}",
+                        m.name
+                    );
+                    assert!(sols.len() <= 6);
+                }
+                moved_q6 += singular.iter().filter(|s| s.q[5] != 0.0).count();
+                wrist_cases += 1;
             }
             // Elbow stretched (q3 = 0) or folded (q3 = pi): merged, and q itself recovered.
             for q3 in [0.0, PI] {
@@ -221,13 +237,37 @@ fn ik_exact_singular_configurations() {
                 q[2] = q3;
                 let sols = singular_case(&m, &q, "q3 singular");
                 let (s5, _, sh) = margins(&m, &q);
-                if s5 > 1e-4 && sh > 1e-4 {
+                // Near a wrist singularity the noise in q6 grows as 1 / |sin q5| and, through
+                // d5, moves the elbow off its exact stretch: keep clear of it.
+                if s5 > 1e-2 && sh > 1e-4 {
                     let hit = sols.iter().find(|s| max_diff(&s.q, &q) <= 1e-9);
                     let hit =
                         hit.unwrap_or_else(|| panic!("{}: {q:?} not recovered: {sols:?}", m.name));
                     assert!(hit.elbow_singular);
                     // Merged in the generating (q1, q5) branch only: at most 1 + 3 * 2.
                     assert!(sols.len() <= 7);
+                }
+            }
+        }
+        println!(
+            "{}: {wrist_cases} wrist-singular poses, {moved_q6} solutions needed q6 != 0 to reach",
+            m.name
+        );
+        // Nearly singular wrist with the elbow exactly stretched: the q6 noise (~eps / sin q5)
+        // pushes the wrist centre target past full reach unless pulled back (FAMILY_TOL).
+        for q5 in [1e-3, 1e-4, 1e-6, 1e-8, 1e-10, -1e-7] {
+            for _ in 0..200 {
+                let mut q = random_q(&mut rng);
+                (q[2], q[4]) = (0.0, q5);
+                let sols = singular_case(&m, &q, "near-singular wrist, stretched elbow");
+                let (_, _, sh) = margins(&m, &q);
+                if sh > 1e-3 {
+                    assert!(
+                        sols.iter()
+                            .any(|s| angle_diff(s.q[0], q[0]) < 1e-6 && s.q[4] * q5 > 0.0),
+                        "{}: {q:?} lost its branch: {sols:?}",
+                        m.name
+                    );
                 }
             }
         }
@@ -256,6 +296,10 @@ fn ik_exact_singular_configurations() {
             found += 1;
         }
     }
+    println!(
+        "singular configurations: worst FK(IK) residual {:.2e}",
+        WORST_FK.with(|w| w.get())
+    );
 }
 
 /// Copies of `v + 2 pi k` within `[lo, hi]`, brute force.

@@ -15,7 +15,7 @@ use parry3d::math::Pose;
 use parry3d::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
 use parry3d::shape::SupportMap;
 
-use super::shape::{Aabb, ConvexShape, LocalBox, pose_from_iso};
+use super::shape::{Aabb, ConvexShape, LocalBox, Obb, pose_from_iso};
 use crate::kinematics::{JointVector, SerialChain};
 
 /// Most links a chain may have (URDF links root..tip, fixed ones included).
@@ -53,6 +53,7 @@ pub struct Obstacle {
     /// `T_base_obstacle`.
     pub pose: Pose,
     pub aabb: Aabb,
+    pub obb: Obb,
 }
 
 impl Obstacle {
@@ -64,11 +65,13 @@ impl Obstacle {
     ) -> Self {
         let pose = pose_from_iso(t_base_obstacle);
         let aabb = Aabb::of_box(&pose, &shape.local_box());
+        let obb = Obb::of_box(&pose, &shape.local_box());
         Obstacle {
             name: name.into(),
             shape: Arc::new(shape),
             pose,
             aabb,
+            obb,
         }
     }
 }
@@ -143,6 +146,29 @@ pub struct CollisionWorld {
 struct Posed {
     poses: [Pose; MAX_BODIES],
     boxes: [Aabb; MAX_BODIES],
+    obbs: [Obb; MAX_BODIES],
+}
+
+impl Posed {
+    /// A cheap lower bound on the distance between body `b` and `obstacle`.
+    fn lower_bound_obstacle(&self, b: usize, obstacle: &Obstacle) -> f32 {
+        let d = self.boxes[b].distance(&obstacle.aabb);
+        if d > 0.0 {
+            d
+        } else {
+            self.obbs[b].separation(&obstacle.obb)
+        }
+    }
+
+    /// A cheap lower bound on the distance between bodies `a` and `b`.
+    fn lower_bound_bodies(&self, a: usize, b: usize) -> f32 {
+        let d = self.boxes[a].distance(&self.boxes[b]);
+        if d > 0.0 {
+            d
+        } else {
+            self.obbs[a].separation(&self.obbs[b])
+        }
+    }
 }
 
 impl CollisionWorld {
@@ -278,11 +304,17 @@ impl CollisionWorld {
                 min: Vec3::ZERO,
                 max: Vec3::ZERO,
             }; MAX_BODIES],
+            obbs: [Obb {
+                centre: Vec3::ZERO,
+                axes: parry3d::glamx::Mat3::IDENTITY,
+                half: Vec3::ZERO,
+            }; MAX_BODIES],
         };
         for (i, b) in self.bodies.iter().enumerate().take(MAX_BODIES) {
             let pose = *link_pose[b.link].get_or_insert_with(|| pose_from_iso(&frames[b.link]));
             posed.poses[i] = pose;
             posed.boxes[i] = Aabb::of_box(&pose, &b.local_box);
+            posed.obbs[i] = Obb::of_box(&pose, &b.local_box);
         }
         posed
     }
@@ -301,7 +333,7 @@ impl CollisionWorld {
         for &(b, o) in &self.pairs.body_obstacle {
             let (b, o) = (b as usize, o as usize);
             let obstacle = &self.obstacles[o];
-            if posed.boxes[b].distance(&obstacle.aabb) > margin {
+            if posed.lower_bound_obstacle(b, obstacle) > margin {
                 continue;
             }
             let body = &self.bodies[b];
@@ -320,7 +352,7 @@ impl CollisionWorld {
         }
         for &(a, b) in &self.pairs.body_body {
             let (a, b) = (a as usize, b as usize);
-            if posed.boxes[a].distance(&posed.boxes[b]) > margin {
+            if posed.lower_bound_bodies(a, b) > margin {
                 continue;
             }
             let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
@@ -350,7 +382,7 @@ impl CollisionWorld {
             .iter()
             .map(|&(a, b)| (a as usize, b as usize))
             .filter(|&(a, b)| {
-                posed.boxes[a].distance(&posed.boxes[b]) <= margin
+                posed.lower_bound_bodies(a, b) <= margin
                     && within(
                         &posed.poses[a],
                         self.bodies[a].shape.support_map(),
@@ -420,7 +452,7 @@ impl CollisionWorld {
         for &(b, o) in &self.pairs.body_obstacle {
             let (b, o) = (b as usize, o as usize);
             let obstacle = &self.obstacles[o];
-            if f64::from(posed.boxes[b].distance(&obstacle.aabb)) >= best.distance_m {
+            if f64::from(posed.lower_bound_obstacle(b, obstacle)) >= best.distance_m {
                 continue;
             }
             let body = &self.bodies[b];
@@ -434,7 +466,7 @@ impl CollisionWorld {
         }
         for &(a, b) in &self.pairs.body_body {
             let (a, b) = (a as usize, b as usize);
-            if f64::from(posed.boxes[a].distance(&posed.boxes[b])) >= best.distance_m {
+            if f64::from(posed.lower_bound_bodies(a, b)) >= best.distance_m {
                 continue;
             }
             let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
@@ -490,6 +522,9 @@ impl CollisionWorld {
         let n_bo = self.pairs.body_obstacle.len();
         let mut due = vec![0.0f32; n_bo + self.pairs.body_body.len()];
         let mut t = 0.0f32;
+        // Pairs due within `horizon` are examined together with the one that is due now:
+        // early examination is always safe and saves evaluating the arm at many close times.
+        let mut horizon = 0.0f32;
         let mut evaluations = 0u32;
         loop {
             evaluations += 1;
@@ -502,14 +537,14 @@ impl CollisionWorld {
             let q: JointVector = std::array::from_fn(|j| q0[j] + (q1[j] - q0[j]) * f64::from(t));
             let posed = self.pose_bodies(&q);
             for (p, next) in due.iter_mut().enumerate() {
-                if *next > t {
+                if *next > horizon {
                     continue;
                 }
                 let (d_lower, sweep_p, a_name, b_name, exact) = if p < n_bo {
                     let (b, o) = self.pairs.body_obstacle[p];
                     let (b, o) = (b as usize, o as usize);
                     let (body, obstacle) = (&self.bodies[b], &self.obstacles[o]);
-                    let box_d = posed.boxes[b].distance(&obstacle.aabb);
+                    let box_d = posed.lower_bound_obstacle(b, obstacle);
                     let exact = || {
                         distance(
                             &posed.poses[b],
@@ -524,7 +559,7 @@ impl CollisionWorld {
                     let (a, b) = self.pairs.body_body[p - n_bo];
                     let (a, b) = (a as usize, b as usize);
                     let (ba, bb) = (&self.bodies[a], &self.bodies[b]);
-                    let box_d = posed.boxes[a].distance(&posed.boxes[b]);
+                    let box_d = posed.lower_bound_bodies(a, b);
                     let exact = || {
                         distance(
                             &posed.poses[a],
@@ -566,6 +601,7 @@ impl CollisionWorld {
             if next_t > 1.0 {
                 return MotionCheck::Free { evaluations };
             }
+            horizon = next_t + 0.5 * (next_t - t);
             t = next_t;
         }
     }
@@ -579,6 +615,10 @@ fn gjk_start(pos12: &Pose, g1: &dyn SupportMap, g2: &dyn SupportMap) -> VoronoiS
 }
 
 /// Whether two convex solids are closer than `margin` (touching and overlapping included).
+///
+/// GJK without exact distances stops as soon as it can tell; its `Proximity` answer means
+/// "separate, distance not proven beyond `margin`" (it is also given when GJK converges on a
+/// distance a little above `margin`), so that case is settled with the exact distance.
 pub fn within(
     pos1: &Pose,
     g1: &dyn SupportMap,
@@ -588,10 +628,13 @@ pub fn within(
 ) -> bool {
     let pos12 = pos1.inverse() * *pos2;
     let mut simplex = gjk_start(&pos12, g1, g2);
-    !matches!(
-        gjk::closest_points(&pos12, g1, g2, margin, false, &mut simplex),
-        GJKResult::NoIntersection(_)
-    )
+    match gjk::closest_points(&pos12, g1, g2, margin, false, &mut simplex) {
+        GJKResult::NoIntersection(_) => false,
+        GJKResult::Intersection => true,
+        GJKResult::Proximity(_) | GJKResult::ClosestPoints(..) => {
+            distance(pos1, g1, pos2, g2) < margin
+        }
+    }
 }
 
 /// The distance between two convex solids (0 when they touch or overlap).

@@ -27,6 +27,12 @@ pub enum CellError {
     },
     #[error("{key}: {reason}")]
     Invalid { key: String, reason: String },
+    #[error("{file}: {source}")]
+    InFile {
+        file: String,
+        #[source]
+        source: Box<CellError>,
+    },
 }
 
 impl CellError {

@@ -129,6 +129,32 @@ impl Cell {
         build::build(file, source, resources)
     }
 
+    /// Reads, checks and builds the cell file at `path`; its relative paths are resolved
+    /// against its directory.
+    ///
+    /// # Errors
+    /// As [`Cell::build`], each error naming `path`.
+    pub fn from_path(path: &std::path::Path) -> Result<Cell, CellError> {
+        let shown = path.display().to_string();
+        let (resources, name) = crate::config::file_resources_for(path);
+        let bytes = std::fs::read(path).map_err(|source| crate::config::ConfigError::Io {
+            path: shown.clone(),
+            source,
+        })?;
+        let text = String::from_utf8(bytes).map_err(|_| crate::config::ConfigError::Parse {
+            file: shown.clone(),
+            message: "not UTF-8 text".into(),
+        })?;
+        let parsed = crate::config::load_cell_file(&text, &shown)?;
+        Cell::build(&parsed, &name, &resources).map_err(|e| match e {
+            CellError::Config(c) => CellError::Config(c),
+            other => CellError::InFile {
+                file: shown,
+                source: Box::new(other),
+            },
+        })
+    }
+
     /// The embedded default cell.
     pub fn default_cell() -> Result<Cell, CellError> {
         let file = default_cell_file()?;

@@ -27,10 +27,12 @@ impl ConvexShape {
     }
 
     /// The convex hull of `points` (metres, in the shape's frame); `None` when the points are
-    /// fewer than four or flat.
+    /// fewer than four, flat or not finite. The hull is computed in f64 by
+    /// [`crate::geometry::convex_hull`] (parry's own hull asserts on degenerate input).
     pub fn hull(points: &[Point3<f64>]) -> Option<ConvexShape> {
-        let pts: Vec<Vec3> = points.iter().map(vec_from_point).collect();
-        ConvexPolyhedron::from_convex_hull(&pts).map(ConvexShape::Hull)
+        let hull = crate::geometry::convex_hull(points).ok()?;
+        let pts: Vec<Vec3> = hull.vertices.iter().map(vec_from_point).collect();
+        ConvexPolyhedron::from_convex_mesh(pts, &hull.triangles).map(ConvexShape::Hull)
     }
 
     /// The shape as GJK sees it.
@@ -128,6 +130,56 @@ impl Aabb {
             .max(self.min - other.max)
             .max(Vec3::ZERO);
         gap.length()
+    }
+}
+
+/// An oriented box in the cell frame: centre, axes (the matrix columns) and half extents.
+#[derive(Debug, Clone, Copy)]
+pub struct Obb {
+    pub centre: Vec3,
+    pub axes: Mat3,
+    pub half: Vec3,
+}
+
+impl Obb {
+    /// The oriented box of `local` seen through `pose`.
+    pub fn of_box(pose: &Pose, local: &LocalBox) -> Obb {
+        Obb {
+            centre: pose.transform_point(local.centre),
+            axes: Mat3::from_quat(pose.rotation),
+            half: local.half,
+        }
+    }
+
+    fn radius_along(&self, axis: Vec3) -> f32 {
+        self.half.x * axis.dot(self.axes.x_axis).abs()
+            + self.half.y * axis.dot(self.axes.y_axis).abs()
+            + self.half.z * axis.dot(self.axes.z_axis).abs()
+    }
+
+    /// A lower bound on the distance between the two boxes: the largest gap between their
+    /// projections on the 15 separating-axis candidates (0 when every projection overlaps).
+    /// The gap along any unit direction never exceeds the Euclidean distance.
+    pub fn separation(&self, other: &Obb) -> f32 {
+        let d = other.centre - self.centre;
+        let mut best = 0.0f32;
+        let mut probe = |axis: Vec3| {
+            let gap = d.dot(axis).abs() - self.radius_along(axis) - other.radius_along(axis);
+            best = best.max(gap);
+        };
+        let a = [self.axes.x_axis, self.axes.y_axis, self.axes.z_axis];
+        let b = [other.axes.x_axis, other.axes.y_axis, other.axes.z_axis];
+        for axis in a.iter().chain(b.iter()) {
+            probe(*axis);
+        }
+        for x in &a {
+            for y in &b {
+                if let Some(axis) = x.cross(*y).try_normalize() {
+                    probe(axis);
+                }
+            }
+        }
+        best
     }
 }
 

@@ -73,10 +73,9 @@ pub fn mass_properties(
         }
     }
     if mesh.triangles.is_empty() {
-        return Err(GeometryError::NotClosed {
-            boundary_edges: 0,
-            bad_edges: 0,
-            first_edge: (0, 0),
+        return Err(GeometryError::NoTriangles {
+            file: "mesh".into(),
+            degenerate: 0,
         });
     }
     if let Some((boundary_edges, bad_edges, first_edge)) = mesh.edge_defects() {

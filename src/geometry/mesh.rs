@@ -1,4 +1,4 @@
-//! The indexed triangle mesh, loading by format, welding and topology checks.
+//! The indexed triangle mesh, loading by format, and topology checks.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -12,9 +12,9 @@ use super::GeometryError;
 /// Triangles are counter-clockwise seen from outside (right-hand rule gives the outward
 /// normal), which is what STL and OBJ exporters write and what [`TriMesh::signed_volume`]
 /// and [`super::mass_properties`] rely on. Meshes returned by [`load_mesh`] and
-/// [`parse_mesh`] have welded vertices, no unreferenced vertices, no zero-area triangles and
-/// only in-range indices; a mesh built by hand may break any of that, and the methods below
-/// stay panic-free on it.
+/// [`parse_mesh`] have welded vertices (see [`super::WELD_TOLERANCE_REL`]), no unreferenced
+/// vertices, no zero-area triangles and only in-range indices; a mesh built by hand may break
+/// any of that, and the methods below stay panic-free on it.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TriMesh {
     /// Vertex positions, metres.
@@ -57,7 +57,7 @@ impl MeshFormat {
 }
 
 /// What loading did to the file's contents, for logs and diagnostics.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LoadReport {
     /// Triangles in the file (after fan-triangulating OBJ polygons).
     pub triangles_read: usize,
@@ -67,6 +67,9 @@ pub struct LoadReport {
     pub vertices_read: usize,
     /// Distinct referenced vertex positions kept.
     pub vertices_kept: usize,
+    /// Vertices this close (max-norm, metres) were welded: [`super::WELD_TOLERANCE_REL`]
+    /// times the bounding-box diagonal.
+    pub weld_tolerance_m: f64,
 }
 
 /// Reads a mesh file, choosing the format by extension; see [`parse_mesh`].
@@ -94,9 +97,10 @@ pub fn load_mesh(path: &Path, scale_to_m: f64) -> Result<TriMesh, GeometryError>
 
 /// Parses mesh bytes; `source` names the file in every error message.
 ///
-/// Vertices are welded by exact position (STL stores every corner separately), unreferenced
-/// vertices are dropped, and zero-area triangles are counted and dropped (logged with
-/// `tracing`); [`parse_mesh_with_report`] returns the counts. Never panics, whatever the bytes.
+/// Vertices are welded (STL stores every corner separately; CAD rounding noise is merged
+/// within [`super::WELD_TOLERANCE_REL`] of the size), unreferenced vertices are dropped, and
+/// zero-area triangles are counted and dropped (logged with `tracing`);
+/// [`parse_mesh_with_report`] returns the counts. Never panics, whatever the bytes.
 ///
 /// ```
 /// use pickcell::geometry::{parse_mesh, MeshFormat};
@@ -144,7 +148,7 @@ pub fn parse_mesh_with_report(
         }
         MeshFormat::Obj => super::obj::parse_obj(bytes, source, scale_to_m)?,
     };
-    let (mesh, report) = assemble(source, &raw_vertices, &raw_triangles)?;
+    let (mesh, report) = super::weld::assemble(source, &raw_vertices, &raw_triangles)?;
     if report.degenerate_dropped > 0 {
         tracing::warn!(
             file = source,
@@ -164,67 +168,6 @@ fn weld_key(p: &Point3<f64>) -> [u64; 3] {
         (p.y + 0.0).to_bits(),
         (p.z + 0.0).to_bits(),
     ]
-}
-
-/// Welds the referenced raw vertices by exact position, drops zero-area triangles and builds
-/// the mesh. Raw indices must be in range (the readers check them).
-fn assemble(
-    file: &str,
-    raw_vertices: &[Point3<f64>],
-    raw_triangles: &[[usize; 3]],
-) -> Result<(TriMesh, LoadReport), GeometryError> {
-    let mut report = LoadReport {
-        triangles_read: raw_triangles.len(),
-        vertices_read: raw_vertices.len(),
-        ..LoadReport::default()
-    };
-    let mut by_position: HashMap<[u64; 3], u32> = HashMap::new();
-    let mut vertices: Vec<Point3<f64>> = Vec::new();
-    let mut triangles = Vec::with_capacity(raw_triangles.len());
-    for raw in raw_triangles {
-        let mut corners = [Point3::origin(); 3];
-        for (c, &r) in corners.iter_mut().zip(raw) {
-            *c = raw_vertices.get(r).copied().unwrap_or(Point3::origin());
-        }
-        let area2 = (corners[1] - corners[0])
-            .cross(&(corners[2] - corners[0]))
-            .norm_squared();
-        if area2 == 0.0 {
-            // Also catches repeated corners: equal positions weld to one index.
-            report.degenerate_dropped += 1;
-            continue;
-        }
-        let mut tri = [0u32; 3];
-        for (t, c) in tri.iter_mut().zip(&corners) {
-            let next = vertices.len();
-            let index = *by_position.entry(weld_key(c)).or_insert_with(|| {
-                vertices.push(*c);
-                u32::try_from(next).unwrap_or(u32::MAX)
-            });
-            if index == u32::MAX {
-                return Err(GeometryError::TooManyVertices {
-                    file: file.to_owned(),
-                    count: next,
-                });
-            }
-            *t = index;
-        }
-        triangles.push(tri);
-    }
-    if triangles.is_empty() {
-        return Err(GeometryError::NoTriangles {
-            file: file.to_owned(),
-            degenerate: report.degenerate_dropped,
-        });
-    }
-    report.vertices_kept = vertices.len();
-    Ok((
-        TriMesh {
-            vertices,
-            triangles,
-        },
-        report,
-    ))
 }
 
 impl TriMesh {
@@ -272,7 +215,8 @@ impl TriMesh {
     /// welding vertices by exact position, every directed edge occurs exactly once and its
     /// reverse exactly once. That is the condition under which the divergence-theorem volume
     /// and inertia integrals are exact. Triangles with a repeated welded corner are ignored
-    /// (they enclose nothing); out-of-range indices make the mesh not closed.
+    /// (they enclose nothing); out-of-range indices make the mesh not closed. Exact welding
+    /// suffices for loaded meshes, which the loader already welded within a tolerance.
     ///
     /// ```
     /// use pickcell::geometry::{parse_mesh, MeshFormat};

@@ -27,9 +27,12 @@ mod hull;
 mod mass;
 mod mesh;
 mod obj;
+mod quickhull;
 mod stl;
+mod weld;
 
 pub use error::GeometryError;
-pub use hull::{ConvexHull, convex_hull};
+pub use hull::{ConvexHull, HULL_TOLERANCE_REL, convex_hull};
 pub use mass::{MassProperties, mass_properties};
 pub use mesh::{LoadReport, MeshFormat, TriMesh, load_mesh, parse_mesh, parse_mesh_with_report};
+pub use weld::WELD_TOLERANCE_REL;

@@ -35,18 +35,28 @@ pub(crate) fn parse_stl(
             return parse_binary(bytes, count as usize, file, scale);
         }
     }
-    // ASCII STL is text: it never holds a NUL byte, while any binary file with fewer than
-    // 2^24 triangles has one in its count.
-    if starts_with_solid(bytes) && !bytes.contains(&0) {
-        return parse_ascii(bytes, file, scale);
+    // ASCII STL is text: it never holds a NUL byte (except as padding at the end, which some
+    // tools add), while any binary file with fewer than 2^24 triangles has one in its count.
+    let text_end = bytes
+        .iter()
+        .rposition(|&b| b != 0 && !b.is_ascii_whitespace())
+        .map_or(0, |i| i + 1);
+    let text = bytes.get(..text_end).unwrap_or_default();
+    let solid = starts_with_solid(bytes);
+    if solid && !text.contains(&0) {
+        return parse_ascii(text, file, scale);
     }
     let Some(count) = declared else {
+        let why = if solid {
+            "starts with 'solid' but holds NUL bytes, so it is not ASCII STL either"
+        } else {
+            "does not start with 'solid', so it is not ASCII STL either"
+        };
         return Err(GeometryError::Syntax {
             file: file.to_owned(),
             line: None,
             message: format!(
-                "only {} bytes: too short for a binary STL (84-byte header) and not an ASCII STL \
-                 (does not start with 'solid')",
+                "only {} bytes: too short for a binary STL (84-byte header); it {why}",
                 bytes.len()
             ),
         });

@@ -7,7 +7,7 @@ use urdf_rs::{Joint, JointType, Robot};
 
 use super::KinematicsError;
 use super::limits::{JointLimit, check_revolute_limit};
-use super::urdf_util::{axis_rotation, joint_axis, joint_origin, joint_type_name};
+use super::urdf_util::{UrdfIndex, axis_rotation, joint_axis, joint_origin, joint_type_name};
 
 #[derive(Debug, Clone)]
 struct ActuatedJoint {
@@ -68,83 +68,6 @@ pub struct SerialChain {
     joint_limits: Vec<JointLimit>,
     link_names: Vec<String>,
     links: Vec<LinkSlot>,
-}
-
-struct UrdfIndex<'a> {
-    links: HashSet<&'a str>,
-    /// child link -> the joint that has it as child.
-    parent_joint: HashMap<&'a str, &'a Joint>,
-    /// parent link -> joints that have it as parent, in file order.
-    child_joints: HashMap<&'a str, Vec<&'a Joint>>,
-}
-
-impl<'a> UrdfIndex<'a> {
-    fn new(robot: &'a Robot) -> Result<Self, KinematicsError> {
-        let mut links = HashSet::new();
-        for link in &robot.links {
-            if !links.insert(link.name.as_str()) {
-                return Err(KinematicsError::DuplicateName {
-                    kind: "link",
-                    name: link.name.clone(),
-                });
-            }
-        }
-        let mut joint_names = HashSet::new();
-        let mut parent_joint: HashMap<&str, &Joint> = HashMap::new();
-        let mut child_joints: HashMap<&str, Vec<&Joint>> = HashMap::new();
-        for joint in &robot.joints {
-            if !joint_names.insert(joint.name.as_str()) {
-                return Err(KinematicsError::DuplicateName {
-                    kind: "joint",
-                    name: joint.name.clone(),
-                });
-            }
-            if let Some(first) = parent_joint.insert(joint.child.link.as_str(), joint) {
-                return Err(KinematicsError::MultipleParents {
-                    link: joint.child.link.clone(),
-                    first: first.name.clone(),
-                    second: joint.name.clone(),
-                });
-            }
-            child_joints
-                .entry(joint.parent.link.as_str())
-                .or_default()
-                .push(joint);
-        }
-        Ok(Self {
-            links,
-            parent_joint,
-            child_joints,
-        })
-    }
-
-    fn require_link(&self, name: &str) -> Result<(), KinematicsError> {
-        if self.links.contains(name) {
-            Ok(())
-        } else {
-            Err(KinematicsError::LinkNotFound {
-                link: name.to_string(),
-            })
-        }
-    }
-
-    /// `[start, parent(start), ...]` up to a parentless link.
-    fn ancestors(&self, start: &'a str) -> Result<Vec<&'a str>, KinematicsError> {
-        let mut out = vec![start];
-        let mut current = start;
-        while let Some(joint) = self.parent_joint.get(current) {
-            let parent = joint.parent.link.as_str();
-            self.require_link(parent)?;
-            if out.len() > self.parent_joint.len() {
-                return Err(KinematicsError::Cycle {
-                    link: current.to_string(),
-                });
-            }
-            out.push(parent);
-            current = parent;
-        }
-        Ok(out)
-    }
 }
 
 impl SerialChain {

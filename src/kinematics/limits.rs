@@ -75,7 +75,8 @@ pub(crate) fn check_revolute_limit(
     if lower > upper {
         return Err(invalid());
     }
-    if !velocity.is_nan() && !(velocity.is_finite() && velocity >= 0.0) {
+    let velocity_ok = velocity.is_nan() || (velocity.is_finite() && velocity >= 0.0);
+    if !velocity_ok {
         return Err(invalid());
     }
     Ok(())

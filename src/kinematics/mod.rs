@@ -29,5 +29,5 @@ pub use chain::SerialChain;
 pub use error::KinematicsError;
 pub use limits::{JointLimit, MAX_PLAUSIBLE_REVOLUTE_LIMIT_RAD, check_joint_limits_plausible};
 pub use tree::KinematicTree;
-pub use ur_ik::{IkSolution, IkSolutions, MERGE_EPS, WRIST_SINGULAR_EPS};
+pub use ur_ik::{FAMILY_TOL, IkSolution, IkSolutions, MERGE_EPS, WRIST_SINGULAR_EPS};
 pub use ur_model::{JointVector, UrModel, t_base_link_dh0};

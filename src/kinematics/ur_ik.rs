@@ -17,9 +17,13 @@
 //!   is chosen when the arm can reach the resulting wrist centre; otherwise the smallest `|q6|`
 //!   that can (the arm is then at full stretch or fold, an elbow-singular solution). The `+-q5`
 //!   pair collapses to one solution and `wrist_singular` is set. FK of the result reproduces
-//!   the pose to within `2 * WRIST_SINGULAR_EPS` rad. Just above the threshold `q6` comes from
-//!   an `atan2` of small numbers and may be far from the generating value (the problem is
-//!   ill-conditioned there), but its error is compensated in `q234`, so FK stays exact.
+//!   the pose to within about `WRIST_SINGULAR_EPS * |q6|` rad (<= [`FAMILY_TOL`]). Just above
+//!   the threshold `q6`
+//!   comes from an `atan2` of small numbers and may be far from the generating value (the
+//!   problem is ill-conditioned there), but its error is compensated in `q234`, so the
+//!   orientation stays exact; the wrist centre target of the arm moves by `d5` times that error,
+//!   which near full stretch can cross the reach boundary: such a branch is pulled back onto
+//!   the boundary along the same family when that turns the tool by at most [`FAMILY_TOL`].
 //! - Shoulder (wrist centre at distance `d4` from the base z axis): the `q1` pair merges into
 //!   one solution (`shoulder_singular`); closer than `d4` (in particular on the axis) is
 //!   unreachable and gives no solution.
@@ -37,12 +41,17 @@ use nalgebra::Isometry3;
 
 use super::ur_model::{JointVector, UrModel};
 
-/// `|sin q5|` at or below which the wrist is treated as singular and `q6 = 0` is chosen.
+/// `|sin q5|` at or below which the wrist is treated as singular: one solution per
+/// shoulder/elbow branch, `q6 = 0` when reachable (see the module docs).
 pub const WRIST_SINGULAR_EPS: f64 = 1e-12;
 
 /// Tolerance on the dimensionless `sin`/`cos` arguments for merging (`|x| in [1-eps, 1+eps]`)
 /// and for declaring a branch unreachable (`|x| > 1 + eps`).
 pub const MERGE_EPS: f64 = 1e-12;
+
+/// Largest tool rotation (rad), about `|sin q5| * |delta q234|`, accepted to move a wrist
+/// solution along its singular family onto the arm's reach boundary.
+pub const FAMILY_TOL: f64 = 1e-11;
 
 /// At most this many `2*pi` copies of one joint are returned by `ik_within_limits`.
 const MAX_COPIES: usize = 8;
@@ -55,7 +64,8 @@ const LIMIT_CLAMP: f64 = 7.0 * PI;
 pub struct IkSolution {
     /// Joint angles, each in `(-pi, pi]`.
     pub q: JointVector,
-    /// `|sin q5| <= WRIST_SINGULAR_EPS`: `q6` was set to 0, only `q4 +- q6` is meaningful.
+    /// `|sin q5| <= WRIST_SINGULAR_EPS`: `q6` was chosen (0 unless the arm could not reach
+    /// then); only `q2 + q3 + q4 +- q6` is determined by the pose.
     pub wrist_singular: bool,
     /// The two shoulder (`q1`) solutions coincided and were merged.
     pub shoulder_singular: bool,
@@ -110,6 +120,19 @@ impl<'a> IntoIterator for &'a IkSolutions {
     }
 }
 
+/// `a <= b`, false when either is NaN. The guards before every `sqrt`/`acos` are written as
+/// `!le(..)` so that a NaN takes the "unreachable" branch instead of producing NaN angles.
+#[inline]
+fn le(a: f64, b: f64) -> bool {
+    a <= b
+}
+
+/// `a < b`, false when either is NaN (see [`le`]).
+#[inline]
+fn lt(a: f64, b: f64) -> bool {
+    a < b
+}
+
 /// Wraps an angle into `(-pi, pi]`.
 #[inline]
 fn wrap(a: f64) -> f64 {
@@ -146,7 +169,7 @@ impl UrModel {
         if !r.iter().chain(p.iter()).all(|v| v.is_finite()) {
             return out;
         }
-        let (d1, a2, a3, d4, d5, d6) = (self.d1, self.a2, self.a3, self.d4, self.d5, self.d6);
+        let (d1, a2, a3, d4, d6) = (self.d1, self.a2, self.a3, self.d4, self.d6);
         // Wrist centre (origin of DH frame 5).
         let p5 = [
             p.x - d6 * r[(0, 2)],
@@ -155,7 +178,7 @@ impl UrModel {
         ];
         let r2 = p5[0] * p5[0] + p5[1] * p5[1];
         let h2 = r2 - d4 * d4;
-        if !(r2 > 1e-300) || h2 < -2.0 * MERGE_EPS * r2 {
+        if !lt(1e-300, r2) || h2 < -2.0 * MERGE_EPS * r2 {
             return out;
         }
         let shoulder_singular = h2 <= 2.0 * MERGE_EPS * r2;
@@ -183,46 +206,60 @@ impl UrModel {
                 s1 * r[(0, 2)] - c1 * r[(1, 2)],
             ];
             let c5 = m2[2];
-            let s5_abs = m0[2].hypot(m1[2]);
+            let s5_abs = (m0[2] * m0[2] + m1[2] * m1[2]).sqrt();
             let wrist_singular = s5_abs <= WRIST_SINGULAR_EPS;
             // Planar target, frame-1 coordinates of p5 relative to the shoulder.
             let x5 = c1 * p5[0] + s1 * p5[1];
             let y5 = p5[2] - d1;
+            // The sin q5 >= 0 branch; the other is q5 -> -q5, q6 -> q6 + pi, q234 -> q234 + pi.
+            let q5_pos = s5_abs.atan2(c5);
+            let (s6, c6) = if wrist_singular {
+                (0.0, 1.0)
+            } else {
+                // z1 . x6 = s5 c6, z1 . y6 = -s5 s6.
+                let (y, x) = (-m2[1], m2[0]);
+                let n = (x * x + y * y).sqrt();
+                if n > 0.0 { (y / n, x / n) } else { (0.0, 1.0) }
+            };
+            let q6_pos = if wrist_singular { 0.0 } else { s6.atan2(c6) };
+            // First column of Rz(q234) = M * (c5 c6, -c5 s6, -s5).
+            let v = [c5 * c6, -c5 * s6, -s5_abs];
+            let c234 = m0[0] * v[0] + m0[1] * v[1] + m0[2] * v[2];
+            let s234 = m1[0] * v[0] + m1[1] * v[1] + m1[2] * v[2];
+            let n234 = (c234 * c234 + s234 * s234).sqrt();
+            if !lt(0.0, n234) {
+                continue;
+            }
+            let (c234_pos, s234_pos) = (c234 / n234, s234 / n234);
+            let q234_pos = s234.atan2(c234);
             let wrist_signs: &[f64] = if wrist_singular { &[1.0] } else { &[1.0, -1.0] };
             for &sign5 in wrist_signs {
-                let s5 = sign5 * s5_abs;
-                let q5 = s5.atan2(c5);
-                let (s6, c6) = if wrist_singular {
-                    (0.0, 1.0)
+                let (q5, mut q6, mut q234, c234, s234) = if sign5 > 0.0 {
+                    (q5_pos, q6_pos, q234_pos, c234_pos, s234_pos)
                 } else {
-                    let (y, x) = (-sign5 * m2[1], sign5 * m2[0]);
-                    let n = x.hypot(y);
-                    if n > 0.0 { (y / n, x / n) } else { (0.0, 1.0) }
+                    (-q5_pos, q6_pos + PI, q234_pos + PI, -c234_pos, -s234_pos)
                 };
-                // First column of Rz(q234) = M * (c5 c6, -c5 s6, -s5).
-                let v = [c5 * c6, -c5 * s6, -s5];
-                let c234 = m0[0] * v[0] + m0[1] * v[1] + m0[2] * v[2];
-                let s234 = m1[0] * v[0] + m1[1] * v[1] + m1[2] * v[2];
-                let mut q234 = s234.atan2(c234);
-                let n234 = c234.hypot(s234);
-                if !(n234 > 0.0) {
-                    continue;
-                }
-                let mut q6 = s6.atan2(c6);
-                let (mut c3, mut x, mut y) = self.planar(x5, y5, c234 / n234, s234 / n234);
-                if wrist_singular && !(c3.abs() <= 1.0 + MERGE_EPS) {
-                    // q6 = 0 leaves the wrist centre out of the arm's reach: move along the
-                    // singular family (q234 + sigma q6 fixed, sigma = sign(c5)) to the nearest
-                    // q234 the arm can reach.
+                let (mut c3, mut x, mut y) = self.planar(x5, y5, c234, s234);
+                if !le(c3.abs(), 1.0 + MERGE_EPS) {
+                    // Out of the arm's reach for this q234. Moving along the wrist's singular
+                    // family (q234 += delta, q6 -= sign(c5) delta) turns the tool by only about
+                    // |sin q5| * |delta|: accept the move to the nearest reachable q234 when
+                    // that is below FAMILY_TOL. This covers the singular wrist (where q6 = 0
+                    // may be out of reach) and the near-singular wrist with a stretched or
+                    // folded elbow, where the noise in q6 is amplified by 1 / |sin q5|.
                     let Some(reachable) = self.nearest_reachable_q234(x5, y5, q234, c3) else {
                         continue;
                     };
-                    q6 = wrap(c5.signum() * (q234 - reachable));
+                    let delta = wrap(reachable - q234);
+                    if !le(s5_abs * delta.abs(), FAMILY_TOL) {
+                        continue;
+                    }
+                    q6 = wrap(q6 - c5.signum() * delta);
                     q234 = reachable;
                     let (s234, c234) = q234.sin_cos();
                     (c3, x, y) = self.planar(x5, y5, c234, s234);
                 }
-                if !(c3.abs() <= 1.0 + MERGE_EPS) {
+                if !le(c3.abs(), 1.0 + MERGE_EPS) {
                     continue;
                 }
                 let elbow_singular = c3.abs() >= 1.0 - MERGE_EPS;
@@ -231,10 +268,10 @@ impl UrModel {
                 } else {
                     (c3, ((1.0 - c3) * (1.0 + c3)).sqrt())
                 };
+                let q3_pos = s3.atan2(c3);
                 let elbow_signs: &[f64] = if elbow_singular { &[1.0] } else { &[1.0, -1.0] };
                 for &sign3 in elbow_signs {
-                    let s3 = sign3 * s3;
-                    let q3 = s3.atan2(c3);
+                    let (s3, q3) = (sign3 * s3, sign3 * q3_pos);
                     let k1 = a2 + a3 * c3;
                     let k2 = a3 * s3;
                     let q2 = (y * k1 - x * k2).atan2(x * k1 + y * k2);
@@ -269,12 +306,12 @@ impl UrModel {
         let (a2, a3, d5) = (self.a2, self.a3, self.d5);
         let r2 = a2 * a2 + a3 * a3 + c3_0.signum() * 2.0 * a2 * a3;
         let rho = x5.hypot(y5);
-        if !(rho * d5 > 0.0) {
+        if !lt(0.0, rho * d5) {
             return None;
         }
         // |target|^2 = rho^2 + d5^2 + 2 d5 rho cos(q234 + psi), psi = atan2(x5, y5).
         let k = (r2 - rho * rho - d5 * d5) / (2.0 * d5 * rho);
-        if !(k.abs() <= 1.0 + MERGE_EPS) {
+        if !le(k.abs(), 1.0 + MERGE_EPS) {
             return None;
         }
         let psi = x5.atan2(y5);
@@ -314,7 +351,7 @@ impl UrModel {
         limits: &[(f64, f64); 6],
         out: &mut Vec<JointVector>,
     ) {
-        if limits.iter().any(|&(lo, hi)| !(lo <= hi)) {
+        if limits.iter().any(|&(lo, hi)| !le(lo, hi)) {
             return;
         }
         for solution in self.ik(t_dh0_tool0).iter() {

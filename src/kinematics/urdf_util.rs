@@ -1,7 +1,9 @@
 //! Small URDF helpers shared by [`super::SerialChain`] and [`super::KinematicTree`].
 
+use std::collections::{HashMap, HashSet};
+
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
-use urdf_rs::{Joint, JointType};
+use urdf_rs::{Joint, JointType, Robot};
 
 use super::KinematicsError;
 
@@ -62,4 +64,82 @@ pub(crate) fn axis_rotation(axis: &Unit<Vector3<f64>>, angle: f64) -> UnitQuater
         s * axis.y,
         s * axis.z,
     ))
+}
+
+/// Name lookups over a URDF's links and joints, checked for duplicates and double parents.
+pub(crate) struct UrdfIndex<'a> {
+    pub(crate) links: HashSet<&'a str>,
+    /// child link -> the joint that has it as child.
+    pub(crate) parent_joint: HashMap<&'a str, &'a Joint>,
+    /// parent link -> joints that have it as parent, in file order.
+    pub(crate) child_joints: HashMap<&'a str, Vec<&'a Joint>>,
+}
+
+impl<'a> UrdfIndex<'a> {
+    pub(crate) fn new(robot: &'a Robot) -> Result<Self, KinematicsError> {
+        let mut links = HashSet::new();
+        for link in &robot.links {
+            if !links.insert(link.name.as_str()) {
+                return Err(KinematicsError::DuplicateName {
+                    kind: "link",
+                    name: link.name.clone(),
+                });
+            }
+        }
+        let mut joint_names = HashSet::new();
+        let mut parent_joint: HashMap<&str, &Joint> = HashMap::new();
+        let mut child_joints: HashMap<&str, Vec<&Joint>> = HashMap::new();
+        for joint in &robot.joints {
+            if !joint_names.insert(joint.name.as_str()) {
+                return Err(KinematicsError::DuplicateName {
+                    kind: "joint",
+                    name: joint.name.clone(),
+                });
+            }
+            if let Some(first) = parent_joint.insert(joint.child.link.as_str(), joint) {
+                return Err(KinematicsError::MultipleParents {
+                    link: joint.child.link.clone(),
+                    first: first.name.clone(),
+                    second: joint.name.clone(),
+                });
+            }
+            child_joints
+                .entry(joint.parent.link.as_str())
+                .or_default()
+                .push(joint);
+        }
+        Ok(Self {
+            links,
+            parent_joint,
+            child_joints,
+        })
+    }
+
+    pub(crate) fn require_link(&self, name: &str) -> Result<(), KinematicsError> {
+        if self.links.contains(name) {
+            Ok(())
+        } else {
+            Err(KinematicsError::LinkNotFound {
+                link: name.to_string(),
+            })
+        }
+    }
+
+    /// `[start, parent(start), ...]` up to a parentless link.
+    pub(crate) fn ancestors(&self, start: &'a str) -> Result<Vec<&'a str>, KinematicsError> {
+        let mut out = vec![start];
+        let mut current = start;
+        while let Some(joint) = self.parent_joint.get(current) {
+            let parent = joint.parent.link.as_str();
+            self.require_link(parent)?;
+            if out.len() > self.parent_joint.len() {
+                return Err(KinematicsError::Cycle {
+                    link: current.to_string(),
+                });
+            }
+            out.push(parent);
+            current = parent;
+        }
+        Ok(out)
+    }
 }

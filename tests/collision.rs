@@ -1,0 +1,310 @@
+//! The collision world on hand-made cases whose answer is known independently of GJK: thin
+//! plates placed at a known distance from the robot's extreme vertex, a plate across the path
+//! of a motion, and a brute-force check that a motion reported free is free.
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use pickcell::cell::selfcheck::reach;
+use pickcell::cell::{Cell, CollisionWorld, ConvexShape, MotionCheck, Obstacle};
+use pickcell::kinematics::JointVector;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn cell() -> Cell {
+    Cell::default_cell().unwrap()
+}
+
+/// A collision-free configuration at the image capture pose (gripper pointing down).
+fn icp_config(cell: &Cell) -> JointVector {
+    let r = reach(
+        cell,
+        &cell.world,
+        "ICP",
+        &cell.t_base_tool0_icp,
+        cell.safety_distance_m,
+    );
+    r.free()[0]
+}
+
+/// Every vertex of every moving solid at `q`, in the cell frame (f64, from the solids' own
+/// vertex lists and the chain FK).
+fn robot_vertices(world: &CollisionWorld, q: &JointVector) -> Vec<(String, Point3<f64>)> {
+    let mut out = Vec::new();
+    for b in world.bodies() {
+        let t = world.chain().fk(q, b.link);
+        for v in b.shape.vertices() {
+            out.push((
+                b.name.clone(),
+                t * Point3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z)),
+            ));
+        }
+    }
+    out
+}
+
+fn plate(
+    name: &str,
+    centre: Point3<f64>,
+    normal_axis: usize,
+    size_m: [f64; 2],
+    thickness_m: f64,
+) -> Obstacle {
+    let mut size = [size_m[0], size_m[0], size_m[0]];
+    size[(normal_axis + 1) % 3] = size_m[0];
+    size[(normal_axis + 2) % 3] = size_m[1];
+    size[normal_axis] = thickness_m;
+    Obstacle::new(
+        name,
+        ConvexShape::cuboid(size),
+        &Isometry3::from_parts(
+            Translation3::from(centre.coords),
+            UnitQuaternion::identity(),
+        ),
+    )
+}
+
+/// The world of `cell` with no obstacles at all.
+fn empty_world(cell: &Cell) -> CollisionWorld {
+    let mut world = cell.world.clone();
+    world.replace_obstacles("", Vec::new());
+    world
+}
+
+#[test]
+fn plate_3_mm_below_the_lowest_point_collides_at_4_mm_margin_and_not_at_2() {
+    let cell = cell();
+    let q = icp_config(&cell);
+    let mut world = empty_world(&cell);
+    assert!(
+        world.is_free(&q, 0.004),
+        "precondition: no self-collision at the ICP"
+    );
+    let (who, lowest) = robot_vertices(&world, &q)
+        .into_iter()
+        .min_by(|a, b| a.1.z.total_cmp(&b.1.z))
+        .unwrap();
+    let thickness = 0.001;
+    let centre = Point3::new(lowest.x, lowest.y, lowest.z - 0.003 - thickness / 2.0);
+    world.replace_obstacles(
+        "plate",
+        vec![plate("plate", centre, 2, [2.0, 2.0], thickness)],
+    );
+
+    let hit = world
+        .first_collision(&q, 0.004)
+        .expect("3 mm away must collide at 4 mm margin");
+    assert_eq!((hit.a.as_str(), hit.b.as_str()), (who.as_str(), "plate"));
+    assert!(
+        world.first_collision(&q, 0.002).is_none(),
+        "3 mm away must be free at 2 mm margin"
+    );
+    let c = world.clearance(&q);
+    assert!(
+        (c.distance_m - 0.003).abs() < 2e-5,
+        "clearance {} m",
+        c.distance_m
+    );
+}
+
+#[test]
+fn wall_3_mm_beside_the_outermost_point_collides_at_4_mm_margin_and_not_at_2() {
+    let cell = cell();
+    let q = icp_config(&cell);
+    let mut world = empty_world(&cell);
+    for axis in 0..2 {
+        let (_, far) = robot_vertices(&world, &q)
+            .into_iter()
+            .max_by(|a, b| a.1[axis].total_cmp(&b.1[axis]))
+            .unwrap();
+        let thickness = 0.0005;
+        let mut centre = far;
+        centre[axis] += 0.003 + thickness / 2.0;
+        world.replace_obstacles(
+            "wall",
+            vec![plate("wall", centre, axis, [3.0, 3.0], thickness)],
+        );
+        assert!(world.first_collision(&q, 0.004).is_some(), "axis {axis}");
+        assert!(world.first_collision(&q, 0.002).is_none(), "axis {axis}");
+        let c = world.clearance(&q);
+        assert!(
+            (c.distance_m - 0.003).abs() < 2e-5,
+            "axis {axis}: clearance {} m",
+            c.distance_m
+        );
+    }
+}
+
+#[test]
+fn the_default_cell_keeps_its_margins_where_the_self_checks_say() {
+    let cell = cell();
+    let q = icp_config(&cell);
+    let c = cell.world.clearance(&q);
+    assert!(c.distance_m >= cell.safety_distance_m, "{c:?}");
+    // the base stands on the worktable (allowed) and is never reported
+    assert!(
+        cell.world
+            .first_collision(&[0.0, -1.57, 0.0, -1.57, 0.0, 0.0], 0.0)
+            .is_none_or(|p| p.a != "base_link_inertia")
+    );
+    // non-finite joints are refused, not checked
+    assert!(
+        cell.world
+            .first_collision(&[f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0], 0.004)
+            .is_some()
+    );
+}
+
+#[test]
+fn a_thin_plate_across_the_path_is_not_tunnelled_through() {
+    let cell = cell();
+    let q0 = icp_config(&cell);
+    let mut q1 = q0;
+    q1[0] += 0.6;
+    let mut world = empty_world(&cell);
+    assert!(
+        world.check_motion(&q0, &q1, 0.004).is_free(),
+        "precondition: the motion is free in an empty cell"
+    );
+    // a 0.2 mm plate through the TCP's position half way, facing the direction it moves in
+    let mut qm = q0;
+    qm[0] += 0.3;
+    let tcp = world.chain().fk(&qm, cell.robot.tool_link) * cell.t_tool0_tcp();
+    let p = Point3::from(tcp.translation.vector);
+    let tangent = Vector3::z().cross(&p.coords).normalize();
+    let rotation = UnitQuaternion::rotation_between(&Vector3::x(), &tangent).unwrap();
+    let thin = Obstacle::new(
+        "sheet",
+        ConvexShape::cuboid([0.0002, 0.06, 0.06]),
+        &Isometry3::from_parts(Translation3::from(p.coords), rotation),
+    );
+    world.replace_obstacles("sheet", vec![thin]);
+    assert!(
+        world.is_free(&q0, 0.004) && world.is_free(&q1, 0.004),
+        "precondition: both ends are clear of the sheet"
+    );
+    match world.check_motion(&q0, &q1, 0.004) {
+        MotionCheck::Collides { t, pair, .. } => {
+            assert_eq!(pair.b, "sheet");
+            assert!((0.3..=0.55).contains(&t), "hit at t = {t}");
+        }
+        other => panic!("tunnelled through the sheet: {other:?}"),
+    }
+    // the same motion run backwards meets the sheet too
+    assert!(!world.check_motion(&q1, &q0, 0.004).is_free());
+}
+
+#[test]
+fn motions_reported_free_are_free_everywhere_at_half_the_margin() {
+    let cell = cell();
+    let world = &cell.world;
+    let seed = 20261214;
+    println!("seed {seed}");
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let margin = cell.safety_distance_m;
+    let (mut free, mut blocked) = (0, 0);
+    while free + blocked < 120 {
+        let q0: JointVector = std::array::from_fn(|_| rng.random_range(-3.1..3.1));
+        let q1: JointVector = std::array::from_fn(|j| q0[j] + rng.random_range(-1.5..1.5));
+        if !(world.is_free(&q0, margin) && world.is_free(&q1, margin)) {
+            continue;
+        }
+        match world.check_motion(&q0, &q1, margin) {
+            MotionCheck::Free { .. } => {
+                free += 1;
+                let n = 3000;
+                for i in 0..=n {
+                    let t = i as f64 / n as f64;
+                    let q: JointVector = std::array::from_fn(|j| q0[j] + (q1[j] - q0[j]) * t);
+                    assert!(
+                        world.is_free(&q, margin * 0.5),
+                        "reported free, but collides at t = {t} ({q0:?} -> {q1:?})"
+                    );
+                }
+            }
+            _ => blocked += 1,
+        }
+    }
+    assert!(
+        free > 20 && blocked >= 3,
+        "too few of one kind: {free} free, {blocked} blocked"
+    );
+}
+
+#[test]
+fn an_attached_part_is_part_of_the_robot() {
+    let cell = cell();
+    let grasp = &cell.file.grasps[0];
+    let t_tcp_part = Cell::t_part_tcp(grasp).inverse();
+    let q = icp_config(&cell);
+    let mut holding = cell
+        .world_with(grasp.grasp_opening_mm * 1e-3, Some(&t_tcp_part))
+        .unwrap();
+    holding.replace_obstacles("", Vec::new());
+    let t_base_part =
+        holding.chain().fk(&q, cell.robot.tool_link) * cell.t_tool0_tcp() * t_tcp_part;
+    let part_lowest = cell
+        .part
+        .mesh
+        .vertices
+        .iter()
+        .map(|v| (t_base_part * v).z)
+        .fold(f64::INFINITY, f64::min);
+    let fingers_lowest = robot_vertices(&holding, &q)
+        .into_iter()
+        .filter(|(n, _)| n.starts_with("gripper"))
+        .map(|(_, p)| p.z)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        part_lowest < fingers_lowest - 0.0005,
+        "the part hangs below the fingers: part {part_lowest}, robot {fingers_lowest}"
+    );
+    // a plate 2 mm below the part: within 2.5 mm of the part, further from everything else
+    let centre = Point3::new(
+        t_base_part.translation.x,
+        t_base_part.translation.y,
+        part_lowest - 0.002 - 0.0005,
+    );
+    holding.replace_obstacles("plate", vec![plate("plate", centre, 2, [0.1, 0.1], 0.001)]);
+    let margin = 0.0025;
+    assert!(
+        fingers_lowest - (part_lowest - 0.002) > margin,
+        "precondition: the fingers are beyond the margin"
+    );
+    let hit = holding
+        .first_collision(&q, margin)
+        .expect("the part is 2 mm from the plate");
+    assert_eq!(hit.a, "part");
+    let mut empty_handed = cell
+        .world_with(grasp.grasp_opening_mm * 1e-3, None)
+        .unwrap();
+    empty_handed.replace_obstacles("", vec![plate("plate", centre, 2, [0.1, 0.1], 0.001)]);
+    assert!(empty_handed.is_free(&q, margin));
+}
+
+#[test]
+fn the_gripper_alone_is_checked_at_a_tool_pose() {
+    let cell = cell();
+    let grasp = &cell.file.grasps[0];
+    let world = cell
+        .world_with(grasp.pregrasp_opening_mm * 1e-3, None)
+        .unwrap();
+    let normal = Vector3::from(grasp.rest_normal_part);
+    let t_part_tcp = Cell::t_part_tcp(grasp);
+    // a part in the middle of the table can be gripped, one sunk into the table cannot
+    let centre = cell.part_on_table(0.0, 0.0, 0.0, &normal);
+    assert!(
+        world
+            .first_tool_collision(
+                &cell.tool0_for_tcp(&(centre * t_part_tcp)),
+                cell.contact_clearance_m
+            )
+            .is_none()
+    );
+    let sunk = Translation3::new(0.0, 0.0, -0.004) * centre;
+    let hit = world
+        .first_tool_collision(
+            &cell.tool0_for_tcp(&(sunk * t_part_tcp)),
+            cell.contact_clearance_m,
+        )
+        .unwrap();
+    assert_eq!(hit.b, "light_table_body");
+}
