@@ -609,7 +609,12 @@ fn parts_match_trimesh_reference() {
 
         let hull = mesh.convex_hull().unwrap();
         assert_valid_hull(&hull);
-        assert_contains(&hull, &mesh.vertices, 1e-12 * size);
+        // points within the hull's own tolerance of a face plane count as on it
+        assert_contains(
+            &hull,
+            &mesh.vertices,
+            pickcell::geometry::HULL_TOLERANCE_REL * size,
+        );
         let want_hull = &part["hull"];
         let hv = want_hull["volume_m3"].as_f64().unwrap();
         assert!(

@@ -223,7 +223,7 @@ fn fit_ik_model(
         let b = t_base_dh0 * ik.fk(&q);
         let err =
             (a.translation.vector - b.translation.vector).norm() + a.rotation.angle_to(&b.rotation);
-        if !(err < IK_MODEL_TOLERANCE_M) {
+        if err.is_nan() || err >= IK_MODEL_TOLERANCE_M {
             return Err(CellError::invalid(
                 "robot.ik_model",
                 format!(

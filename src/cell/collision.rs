@@ -25,6 +25,9 @@ pub const MAX_BODIES: usize = 32;
 /// Below this advance per step, a motion check would crawl: it gives up and reports the
 /// motion as not provably free.
 const MIN_ADVANCE_M: f32 = 1.0e-4;
+/// Fraction of a motion below which a motion check computes exact distances rather than
+/// stepping on bounding-box bounds.
+const CHEAP_STEP: f32 = 0.1;
 /// Evaluations of the robot pose allowed in one motion check before it gives up.
 const MAX_MOTION_EVALUATIONS: u32 = 200_000;
 
@@ -117,6 +120,9 @@ impl MotionCheck {
         matches!(self, MotionCheck::Free { .. })
     }
 }
+
+/// Two indices: (body, obstacle) or (body, body).
+pub type IndexPair = (u16, u16);
 
 /// Which pairs of solids are checked: built once from the bodies, obstacles and allow-list.
 #[derive(Debug, Clone, Default)]
@@ -241,6 +247,20 @@ impl CollisionWorld {
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles
     }
+    /// The (body, obstacle) and (body, body) index pairs a query checks, for exporting the
+    /// same problem to another collision library.
+    pub fn checked_pairs(&self) -> (&[IndexPair], &[IndexPair]) {
+        (&self.pairs.body_obstacle, &self.pairs.body_body)
+    }
+
+    /// `T_base_body` of every body at `q` (f64, from the chain).
+    pub fn body_poses(&self, q: &JointVector) -> Vec<Isometry3<f64>> {
+        let mut frames = [Isometry3::identity(); MAX_LINKS];
+        let n = self.chain.link_names().len().min(MAX_LINKS);
+        self.chain.fk_links(q, &mut frames[..n]);
+        self.bodies.iter().map(|b| frames[b.link]).collect()
+    }
+
     /// How many (body, obstacle) and (body, body) pairs a query checks.
     pub fn pair_counts(&self) -> (usize, usize) {
         (self.pairs.body_obstacle.len(), self.pairs.body_body.len())
@@ -553,8 +573,9 @@ impl CollisionWorld {
                             obstacle.shape.support_map(),
                         )
                     };
-                    let d = if box_d >= margin { box_d } else { exact() };
-                    (d, sweep[b], &body.name, &obstacle.name, box_d < margin)
+                    let cheap = cheap_enough(box_d, margin, keep, sweep[b]);
+                    let d = if cheap { box_d } else { exact() };
+                    (d, sweep[b], &body.name, &obstacle.name, !cheap)
                 } else {
                     let (a, b) = self.pairs.body_body[p - n_bo];
                     let (a, b) = (a as usize, b as usize);
@@ -568,8 +589,9 @@ impl CollisionWorld {
                             bb.shape.support_map(),
                         )
                     };
-                    let d = if box_d >= margin { box_d } else { exact() };
-                    (d, pair_sweep[p - n_bo], &ba.name, &bb.name, box_d < margin)
+                    let cheap = cheap_enough(box_d, margin, keep, pair_sweep[p - n_bo]);
+                    let d = if cheap { box_d } else { exact() };
+                    (d, pair_sweep[p - n_bo], &ba.name, &bb.name, !cheap)
                 };
                 if exact && d_lower < margin {
                     return MotionCheck::Collides {
@@ -605,6 +627,13 @@ impl CollisionWorld {
             t = next_t;
         }
     }
+}
+
+/// Whether a box lower bound `box_d` is good enough to step on: it must clear the margin,
+/// and the step it allows must be worth it (at least [`CHEAP_STEP`] of the motion), or the
+/// exact distance, which is larger, saves more evaluations than it costs.
+fn cheap_enough(box_d: f32, margin: f32, keep: f32, sweep: f32) -> bool {
+    box_d >= margin && box_d - keep >= CHEAP_STEP * sweep
 }
 
 fn gjk_start(pos12: &Pose, g1: &dyn SupportMap, g2: &dyn SupportMap) -> VoronoiSimplex {

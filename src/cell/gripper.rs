@@ -78,7 +78,7 @@ impl GripperModel {
             t_gripper_tcp,
         };
         let (lo, hi) = model.opening_range_m()?;
-        if !(hi > lo) {
+        if hi.is_nan() || lo.is_nan() || hi <= lo {
             return Err(CellError::invalid(
                 "gripper.finger_joint",
                 format!("moving `{finger_joint}` does not change the distance between the pads"),

@@ -65,7 +65,7 @@ impl PinholeCamera {
     /// assert!((px.x - 370.0).abs() < 1e-12 && (px.y - 240.0).abs() < 1e-12);
     /// ```
     pub fn project(&self, p_cam: &Point3<f64>) -> Option<Point2<f64>> {
-        if !(p_cam.z > 0.0) {
+        if p_cam.z.is_nan() || p_cam.z <= 0.0 {
             return None;
         }
         let (xd, yd) = self.distort(p_cam.x / p_cam.z, p_cam.y / p_cam.z);
