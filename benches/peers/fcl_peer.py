@@ -55,6 +55,199 @@ import time
 import fcl
 import numpy as np
 
+CXX_DRIVER = r"""
+// Times FCL's C++ on pickcell's collision problem (scene text on stdin, see fcl_peer.py).
+#include <fcl/fcl.h>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+using S = double;
+using Obj = fcl::CollisionObject<S>;
+
+struct Scene {
+  double margin;
+  int nb, no;
+  std::vector<std::shared_ptr<fcl::CollisionGeometry<S>>> body_geoms, obstacle_geoms;
+  std::vector<fcl::Transform3<S>> obstacle_tf;
+  std::vector<std::pair<int, int>> bo, bb;
+  std::vector<std::vector<fcl::Transform3<S>>> configs;
+  std::vector<int> pickcell;
+};
+
+static double rd() { double v; if (std::scanf("%lf", &v) != 1) { std::fprintf(stderr, "bad input\n"); std::exit(2); } return v; }
+static int ri() { int v; if (std::scanf("%d", &v) != 1) { std::fprintf(stderr, "bad input\n"); std::exit(2); } return v; }
+static fcl::Transform3<S> rtf() {
+  fcl::Transform3<S> t = fcl::Transform3<S>::Identity();
+  fcl::Matrix3<S> r; fcl::Vector3<S> p;
+  for (int i = 0; i < 3; i++) { for (int j = 0; j < 3; j++) r(i, j) = rd(); p[i] = rd(); }
+  t.linear() = r; t.translation() = p;
+  return t;
+}
+
+static Scene read_scene() {
+  Scene s;
+  s.margin = rd(); s.nb = ri(); s.no = ri();
+  for (int b = 0; b < s.nb; b++) {
+    int nv = ri(), nt = ri();
+    auto v = std::make_shared<std::vector<fcl::Vector3<S>>>();
+    for (int i = 0; i < nv; i++) { double x = rd(), y = rd(), z = rd(); v->emplace_back(x, y, z); }
+    auto f = std::make_shared<std::vector<int>>();
+    for (int i = 0; i < nt; i++) { f->push_back(3); f->push_back(ri()); f->push_back(ri()); f->push_back(ri()); }
+    s.body_geoms.push_back(std::make_shared<fcl::Convex<S>>(v, nt, f));
+  }
+  for (int o = 0; o < s.no; o++) {
+    double x = rd(), y = rd(), z = rd();
+    s.obstacle_geoms.push_back(std::make_shared<fcl::Box<S>>(x, y, z));
+    s.obstacle_tf.push_back(rtf());
+  }
+  int n = ri(); for (int i = 0; i < n; i++) { int a = ri(), b = ri(); s.bo.emplace_back(a, b); }
+  n = ri(); for (int i = 0; i < n; i++) { int a = ri(), b = ri(); s.bb.emplace_back(a, b); }
+  n = ri();
+  for (int c = 0; c < n; c++) {
+    std::vector<fcl::Transform3<S>> tfs;
+    for (int b = 0; b < s.nb; b++) tfs.push_back(rtf());
+    s.configs.push_back(tfs);
+    s.pickcell.push_back(ri());
+  }
+  return s;
+}
+
+struct Checker {
+  const Scene& s;
+  fcl::GJKSolverType solver;
+  std::vector<std::unique_ptr<Obj>> bodies, obstacles;
+  std::vector<std::pair<Obj*, Obj*>> pairs;
+  std::vector<char> checked;  // (nb+no)^2, by user-data index
+  fcl::DynamicAABBTreeCollisionManager<S> manager;
+  fcl::DistanceRequest<S> request;
+  long narrow = 0;
+  bool hit = false;
+  std::vector<int> index;
+
+  Checker(const Scene& scene, fcl::GJKSolverType st) : s(scene), solver(st) {
+    int n = s.nb + s.no;
+    index.resize(n);
+    for (int i = 0; i < n; i++) index[i] = i;
+    for (int b = 0; b < s.nb; b++) {
+      bodies.emplace_back(new Obj(s.body_geoms[b]));
+      bodies.back()->setUserData(&index[b]);
+    }
+    for (int o = 0; o < s.no; o++) {
+      obstacles.emplace_back(new Obj(s.obstacle_geoms[o], s.obstacle_tf[o]));
+      obstacles.back()->computeAABB();
+      obstacles.back()->setUserData(&index[s.nb + o]);
+    }
+    checked.assign(n * n, 0);
+    for (auto& p : s.bo) {
+      pairs.emplace_back(bodies[p.first].get(), obstacles[p.second].get());
+      int a = p.first, b = s.nb + p.second;
+      checked[a * n + b] = checked[b * n + a] = 1;
+    }
+    for (auto& p : s.bb) {
+      pairs.emplace_back(bodies[p.first].get(), bodies[p.second].get());
+      int a = p.first, b = p.second;
+      checked[a * n + b] = checked[b * n + a] = 1;
+    }
+    std::vector<Obj*> all;
+    for (auto& o : obstacles) all.push_back(o.get());
+    for (auto& b : bodies) all.push_back(b.get());
+    manager.registerObjects(all);
+    manager.setup();
+    request.gjk_solver_type = solver;
+  }
+
+  void pose(int c) {
+    for (int b = 0; b < s.nb; b++) {
+      bodies[b]->setTransform(s.configs[c][b]);
+      bodies[b]->computeAABB();
+    }
+  }
+
+  bool pairs_check() {
+    for (auto& p : pairs) {
+      fcl::DistanceResult<S> res;
+      narrow++;
+      if (fcl::distance(p.first, p.second, request, res) < s.margin) return true;
+    }
+    return false;
+  }
+
+  static bool callback(Obj* o1, Obj* o2, void* data, S& dist) {
+    auto* self = static_cast<Checker*>(data);
+    int a = *static_cast<int*>(o1->getUserData()), b = *static_cast<int*>(o2->getUserData());
+    int n = self->s.nb + self->s.no;
+    dist = self->s.margin;  // prune every pair whose AABBs are at least the margin apart
+    if (!self->checked[a * n + b]) return false;
+    fcl::DistanceResult<S> res;
+    self->narrow++;
+    if (fcl::distance(o1, o2, self->request, res) < self->s.margin) {
+      self->hit = true;
+      return true;
+    }
+    return false;
+  }
+
+  bool broadphase_check() {
+    manager.update();
+    hit = false;
+    manager.distance(this, callback);
+    return hit;
+  }
+
+  double clearance() {
+    double best = 1e300;
+    for (auto& p : pairs) {
+      fcl::DistanceResult<S> res;
+      double d = fcl::distance(p.first, p.second, request, res);
+      best = std::min(best, std::max(d, 0.0));
+    }
+    return best;
+  }
+};
+
+int main(int argc, char** argv) {
+  const int repeat = argc > 1 ? std::atoi(argv[1]) : 5;
+  Scene s = read_scene();
+  const int n = (int)s.configs.size();
+  std::printf("{");
+  const char* sep = "";
+  for (auto st : {fcl::GST_LIBCCD, fcl::GST_INDEP}) {
+    for (int mode = 0; mode < 2; mode++) {
+      Checker ch(s, st);
+      auto run = [&](int c) { return mode == 0 ? ch.pairs_check() : ch.broadphase_check(); };
+      int disagree = 0;
+      ch.narrow = 0;
+      for (int c = 0; c < n; c++) { ch.pose(c); if ((int)run(c) != s.pickcell[c]) disagree++; }
+      long narrow = ch.narrow;
+      double best = 1e300;
+      std::vector<double> runs;
+      int sink = 0;
+      for (int r = 0; r < repeat; r++) {
+        auto t0 = std::chrono::steady_clock::now();
+        for (int c = 0; c < n; c++) { ch.pose(c); sink += run(c); }
+        auto t1 = std::chrono::steady_clock::now();
+        double us = std::chrono::duration<double, std::micro>(t1 - t0).count() / n;
+        runs.push_back(us);
+        best = std::min(best, us);
+      }
+      std::printf("%s\"%s/%s\": {\"us_per_config_best\": %.3f, \"configs_per_s\": %.1f, \"runs_us\": [", sep,
+                  mode == 0 ? "pairs" : "broadphase", st == fcl::GST_LIBCCD ? "libccd" : "indep", best, 1e6 / best);
+      for (size_t i = 0; i < runs.size(); i++) std::printf("%s%.3f", i ? ", " : "", runs[i]);
+      std::printf("], \"verdict_disagreements\": %d, \"narrowphase_calls_per_config\": %.2f, \"sink\": %d}",
+                  disagree, (double)narrow / n, sink);
+      sep = ", ";
+    }
+  }
+  std::printf("}\n");
+  return 0;
+}
+"""
+
 SOLVERS = {"libccd": fcl.GJKSolverType.GST_LIBCCD, "indep": fcl.GJKSolverType.GST_INDEP}
 
 
@@ -219,20 +412,97 @@ def set_transforms(world, tfs):
 # Agreement
 
 
-def verify(world, configs, tfs, margin, solvers, modes, tol):
+def reference_distance(a, b):
+    """Distance between conv(a) and conv(b) (world-frame vertex arrays), by a plain f64 GJK with
+    exact support (linear scan) and exhaustive sub-simplex search: slow, independent of both
+    libraries, used only to arbitrate disagreements. Returns (distance, point on a, point on b)."""
+    import itertools
+
+    def closest(simplex):
+        best = None
+        pts = np.array([w for w, _, _ in simplex])
+        n = len(pts)
+        for k in range(1, n + 1):
+            for sub in itertools.combinations(range(n), k):
+                p = pts[list(sub)]
+                if k == 1:
+                    lam = np.ones(1)
+                else:
+                    kkt = np.zeros((k + 1, k + 1))
+                    kkt[:k, :k] = p @ p.T
+                    kkt[:k, k] = 1.0
+                    kkt[k, :k] = 1.0
+                    rhs = np.zeros(k + 1)
+                    rhs[k] = 1.0
+                    try:
+                        lam = np.linalg.solve(kkt, rhs)[:k]
+                    except np.linalg.LinAlgError:
+                        continue
+                    if (lam < -1e-12).any():
+                        continue
+                x = lam @ p
+                if best is None or x @ x < best[0] @ best[0]:
+                    best = (x, [simplex[j] for j in sub], lam)
+        return best
+
+    w0 = (a[0] - b[0], a[0], b[0])
+    simplex = [w0]
+    v, lam = w0[0], np.ones(1)
+    for _ in range(1000):
+        pa = a[np.argmax(a @ -v)]
+        pb = b[np.argmax(b @ v)]
+        w = pa - pb
+        if v @ v - v @ w <= 1e-14 * max(v @ v, 1e-12):
+            break
+        simplex.append((w, pa, pb))
+        v, simplex, lam = closest(simplex)
+        if len(simplex) == 4 or v @ v < 1e-24:
+            return 0.0, None, None
+    pa = sum(l * s[1] for l, s in zip(lam, simplex))
+    pb = sum(l * s[2] for l, s in zip(lam, simplex))
+    return float(np.linalg.norm(v)), pa, pb
+
+
+class Reference:
+    """World-frame vertices of every body and obstacle, for `reference_distance`."""
+
+    def __init__(self, w):
+        self.body_vertices = [np.array(b["hull"]["vertices"], dtype=np.float64) for b in w["bodies"]]
+        self.obstacle_points = []
+        for o in w["obstacles"]:
+            h = np.array(o["box_size_m"]) / 2.0
+            corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * h
+            m = np.array(o["pose"], dtype=np.float64)
+            self.obstacle_points.append(corners @ m[:3, :3].T + m[:3, 3])
+        self.pairs = [("o", b, o) for b, o in w["body_obstacle_pairs"]] + [("b", a, b) for a, b in w["body_body_pairs"]]
+
+    def pair_distance(self, k, poses):
+        kind, i, j = self.pairs[k]
+        ti = np.array(poses[i])
+        a = self.body_vertices[i] @ ti[:3, :3].T + ti[:3, 3]
+        if kind == "o":
+            b = self.obstacle_points[j]
+        else:
+            tj = np.array(poses[j])
+            b = self.body_vertices[j] @ tj[:3, :3].T + tj[:3, 3]
+        return reference_distance(a, b)[0]
+
+
+def verify(world, ref_world, configs, tfs, margin, solvers, modes, tol, arbitrate=True):
     n = len(configs)
     out = {"configs": n, "pickcell_collides": sum(c["pickcell_collides"] for c in configs)}
-    req = {k: fcl.DistanceRequest(gjk_solver_type=s) for k, s in solvers.items()}
+    req = {k: fcl.DistanceRequest(gjk_solver_type=SOLVERS[k]) for k in solvers}
     checks = {(m, s): MODES[m](world, margin, SOLVERS[s]) for m in modes for s in solvers}
-    verdict_bad = {f"{m}/{s}": [] for (m, s) in checks}
-    clearance_bad = {s: [] for s in solvers}
+    verdict_counts = {f"{m}/{s}": 0 for (m, s) in checks}
+    verdict_cases = []
+    clearance_cases = []
     max_err = {s: 0.0 for s in solvers}
+    n_bad = {s: 0 for s in solvers}
     for i, (c, tf) in enumerate(zip(configs, tfs)):
         set_transforms(world, tf)
-        for m in moving_of(world, modes):
-            m.update()
         ref = c["pickcell_collides"]
         ref_d = c["pickcell_clearance_m"]
+        case = None
         for s in solvers:
             ds = [fcl.distance(a, b, req[s], fcl.DistanceResult()) for a, b in world.pair_objects]
             k = int(np.argmin(ds))
@@ -240,34 +510,78 @@ def verify(world, configs, tfs, margin, solvers, modes, tol):
             err = abs(d - ref_d)
             max_err[s] = max(max_err[s], err)
             if err > tol:
-                clearance_bad[s].append(
-                    {"config": i, "fcl_m": d, "pickcell_m": ref_d, "fcl_pair": world.pair_names[k]}
-                )
-            # pairs where FCL and pickcell's clearance disagree on the side of the margin
-            below = [(world.pair_names[j], ds[j]) for j in range(len(ds)) if ds[j] < margin]
-            if (len(below) > 0) != ref:
-                verdict_bad_entry = {
-                    "config": i,
-                    "pickcell_collides": ref,
-                    "pickcell_clearance_m": ref_d,
-                    "fcl_min_m": ds[k],
-                    "fcl_pair": world.pair_names[k],
-                }
-                clearance_bad[s].append(dict(verdict_bad_entry, kind="all-pairs verdict"))
+                n_bad[s] += 1
+                if case is None:
+                    case = {"config": i, "pickcell_collides": ref, "pickcell_clearance_m": ref_d,
+                            "fcl_" + s + "_min_m": d, "fcl_pair": world.pair_names[k], "ds": ds}
+        verdicts = {}
         for (m, s), check in checks.items():
             v = check()
+            verdicts[f"{m}/{s}"] = v
             if v != ref:
-                verdict_bad[f"{m}/{s}"].append({"config": i, "fcl": v, "pickcell": ref, "pickcell_clearance_m": ref_d})
-    out["verdict_disagreements"] = {k: v[:20] for k, v in verdict_bad.items()}
-    out["verdict_disagreement_counts"] = {k: len(v) for k, v in verdict_bad.items()}
+                verdict_counts[f"{m}/{s}"] += 1
+        disagree = any(v != ref for v in verdicts.values())
+        if disagree:
+            s = solvers[0]
+            ds = [fcl.distance(a, b, req[s], fcl.DistanceResult()) for a, b in world.pair_objects]
+            k = int(np.argmin(ds))
+            dcase = {"config": i, "pickcell_collides": ref, "pickcell_clearance_m": ref_d,
+                     "fcl_verdicts": verdicts, "fcl_min_m": max(ds[k], 0.0), "fcl_pair": world.pair_names[k], "ds": ds}
+            verdict_cases.append(dcase)
+        if case is not None:
+            clearance_cases.append(case)
+    # arbitrate with the independent f64 GJK: on every pair that could be the minimum
+    judged = []
+    for case in verdict_cases + clearance_cases:
+        ds = case.pop("ds")
+        if not arbitrate:
+            continue
+        fmin = min(max(x, 0.0) for x in ds)
+        bound = max(fmin, case["pickcell_clearance_m"]) + 1e-3
+        best = (math.inf, None, None)
+        for k, x in enumerate(ds):
+            if x < bound:
+                r = ref_world.pair_distance(k, configs[case["config"]]["body_poses"])
+                if r < best[0]:
+                    best = (r, k, x)
+        r, k, x = best
+        case["reference_min_m"] = r
+        case["reference_pair"] = world.pair_names[k]
+        case["fcl_on_that_pair_m"] = max(x, 0.0)
+        if "fcl_verdicts" in case:
+            # a verdict case: whose verdict differs from the reference's?
+            truth = r < margin
+            pc_wrong = case["pickcell_collides"] != truth
+            fcl_wrong = any(v != truth for v in case["fcl_verdicts"].values())
+            if abs(r - margin) < 1e-6:
+                case["note"] = "tie: the reference distance is within 1 um of the margin (f32 vs f64)"
+        else:
+            pc_wrong = abs(case["pickcell_clearance_m"] - r) > tol
+            fcl_wrong = abs(fmin - r) > tol
+        case["wrong"] = "+".join(w for w, bad in (("pickcell", pc_wrong), ("fcl", fcl_wrong)) if bad) or "neither"
+    out["verdict_disagreement_counts"] = verdict_counts
+    out["verdict_disagreements"] = verdict_cases
     out["clearance_max_abs_err_m"] = max_err
-    out["clearance_disagreements"] = {k: v[:20] for k, v in clearance_bad.items()}
-    out["clearance_disagreement_counts"] = {k: len(v) for k, v in clearance_bad.items()}
+    out["clearance_disagreement_counts"] = n_bad
+    if arbitrate:
+        by = {}
+        for c in clearance_cases:
+            key = c["wrong"] + (" (pickcell low)" if "pickcell" in c["wrong"] and c["pickcell_clearance_m"] < c["reference_min_m"] else "") + (" (pickcell high)" if "pickcell" in c["wrong"] and c["pickcell_clearance_m"] > c["reference_min_m"] else "")
+            by[key] = by.get(key, 0) + 1
+        out["clearance_disagreements_who_is_wrong"] = by
+        over = [c["pickcell_clearance_m"] - c["reference_min_m"] for c in clearance_cases if "pickcell" in c["wrong"]]
+        if over:
+            out["pickcell_clearance_minus_reference_m"] = {"min": min(over), "max": max(over), "median": float(np.median(over))}
+        pairs = {}
+        for c in clearance_cases:
+            if "pickcell" in c["wrong"]:
+                key = " <-> ".join(c["reference_pair"])
+                pairs[key] = pairs.get(key, 0) + 1
+        out["pickcell_wrong_pairs"] = dict(sorted(pairs.items(), key=lambda kv: -kv[1]))
+        fclw = [c for c in clearance_cases if "fcl" in c["wrong"]]
+        out["fcl_wrong_cases"] = fclw[:20]
+    out["clearance_disagreements_sample"] = sorted(clearance_cases, key=lambda c: -abs(c["pickcell_clearance_m"] - c.get("reference_min_m", c["pickcell_clearance_m"])))[:5]
     return out
-
-
-def moving_of(world, modes):
-    return world.moving_managers if "broadphase" in modes else []
 
 
 # ---------------------------------------------------------------------------------------------
@@ -398,6 +712,65 @@ def time_set(world, tfs, margin, solver, mode, repeat, per_call):
 
 
 # ---------------------------------------------------------------------------------------------
+# FCL's C++ without Python
+
+
+def scene_text(w, configs, margin):
+    out = [repr(margin), str(len(w["bodies"])), str(len(w["obstacles"]))]
+    for b in w["bodies"]:
+        v, t = b["hull"]["vertices"], b["hull"]["triangles"]
+        out.append(f"{len(v)} {len(t)}")
+        out += [" ".join(repr(float(x)) for x in p) for p in v]
+        out += [" ".join(str(int(i)) for i in tri) for tri in t]
+
+    def tf(m):
+        return " ".join(repr(float(m[i][j])) for i in range(3) for j in range(4))
+
+    for o in w["obstacles"]:
+        out.append(" ".join(repr(float(x)) for x in o["box_size_m"]))
+        out.append(tf(o["pose"]))
+    for key in ("body_obstacle_pairs", "body_body_pairs"):
+        out.append(str(len(w[key])))
+        out += [f"{a} {b}" for a, b in w[key]]
+    out.append(str(len(configs)))
+    for c in configs:
+        out += [tf(m) for m in c["body_poses"]]
+        out.append("1" if c["pickcell_collides"] else "0")
+    return "\n".join(out) + "\n"
+
+
+def time_cxx(scene, sets, repeat):
+    cxx = shutil.which("g++") or shutil.which("c++")
+    inc = os.environ.get("FCL_INCLUDE", "/usr/include")
+    eigen = os.environ.get("EIGEN_INCLUDE", "/usr/include/eigen3")
+    if cxx is None or not os.path.exists(os.path.join(inc, "fcl", "fcl.h")) or not os.path.isdir(eigen):
+        return {"skipped": "needs g++ and FCL's headers (FCL_CXX=1 bash benches/peers/fcl_setup.sh installs libfcl-dev)"}
+    flags = ["-O3", "-DNDEBUG", "-std=c++17"]
+    result = {"compiler": subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout.splitlines()[0],
+              "flags": " ".join(flags), "libfcl": "Debian libfcl-dev (libfcl.so, libccd.so) with its headers"}
+    try:
+        dpkg = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "libfcl-dev"], capture_output=True, text=True)
+        result["libfcl_version"] = dpkg.stdout.strip() or None
+    except OSError:
+        pass
+    with tempfile.TemporaryDirectory() as tmp:
+        src = os.path.join(tmp, "driver.cpp")
+        exe = os.path.join(tmp, "driver")
+        with open(src, "w") as f:
+            f.write(CXX_DRIVER)
+        subprocess.run([cxx, *flags, f"-I{inc}", f"-I{eigen}", src, "-o", exe, "-lfcl", "-lccd"], check=True)
+        for name in sets:
+            st = scene["sets"][name]
+            text = scene_text(scene["worlds"][st["world"]], st["configs"], float(scene["margin_m"]))
+            out = subprocess.run([exe, str(repeat)], input=text, capture_output=True, text=True, check=True)
+            r = json.loads(out.stdout)
+            for v in r.values():
+                v.pop("sink", None)
+            result[name] = r
+    return result
+
+
+# ---------------------------------------------------------------------------------------------
 
 
 def main():
@@ -406,11 +779,17 @@ def main():
     parser.add_argument("--sets", default="uniform,free,press")
     parser.add_argument("--repeat", type=int, default=5, help="passes per set; the best is reported")
     parser.add_argument("--modes", default="pairs,broadphase")
-    parser.add_argument("--solvers", default="libccd,indep", help="GJK solvers to verify and time")
+    parser.add_argument(
+        "--solvers",
+        default="libccd",
+        help="GJK solvers to verify and time (libccd,indep); python-fcl 0.7.0.x passes DistanceRequest's "
+        "gjk_solver_type into the C++ rel_err parameter, so 'indep' still runs libccd for distance",
+    )
     parser.add_argument("--tol", type=float, default=1e-4, help="clearance tolerance, metres")
     parser.add_argument("--limit", type=int, default=0, help="only the first N configurations of each set")
     parser.add_argument("--no-verify", action="store_true")
     parser.add_argument("--no-time", action="store_true")
+    parser.add_argument("--no-arbiter", action="store_true", help="skip the f64 reference GJK on disagreements")
     parser.add_argument("--cxx", action="store_true", help="also time FCL's C++ directly (needs libfcl-dev)")
     args = parser.parse_args()
 
@@ -421,6 +800,7 @@ def main():
     modes = args.modes.split(",")
     solvers = args.solvers.split(",")
     worlds = {k: World(w) for k, w in scene["worlds"].items()}
+    refs = {k: Reference(w) for k, w in scene["worlds"].items()}
     if args.limit:
         for s in sets:
             scene["sets"][s]["configs"] = scene["sets"][s]["configs"][: args.limit]
@@ -449,7 +829,9 @@ def main():
         for s in sets:
             world = worlds[scene["sets"][s]["world"]]
             cfgs = scene["sets"][s]["configs"]
-            report["agreement"][s] = verify(world, cfgs, tfs[s], margin, {k: SOLVERS[k] for k in solvers}, modes, args.tol)
+            report["agreement"][s] = verify(
+                world, refs[scene["sets"][s]["world"]], cfgs, tfs[s], margin, solvers, modes, args.tol, not args.no_arbiter
+            )
     if not args.no_time:
         per_call = cheapest_calls(args.repeat)
         report["binding_seconds_per_call"] = {k + "_us": round(v * 1e6, 3) for k, v in per_call.items()}
@@ -459,6 +841,8 @@ def main():
             report["timing"][s] = [
                 time_set(world, tfs[s], margin, solver, mode, args.repeat, per_call) for mode in modes for solver in solvers
             ]
+    if args.cxx:
+        report["cxx_direct"] = time_cxx(scene, sets, args.repeat)
     print(json.dumps(report, indent=1))
 
 

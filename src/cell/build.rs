@@ -92,7 +92,7 @@ pub(super) fn build(
         bodies,
         obstacles,
         allowed,
-    );
+    )?;
     let safety_distance_m = file.safety_distance_mm * 1e-3;
     let auto_allowed = always_close_pairs(&world, &robot, safety_distance_m);
     for (a, b) in &auto_allowed {

@@ -198,7 +198,7 @@ impl Cell {
         world.replace_bodies(
             tool_bodies::GRIPPER,
             tool_bodies::gripper_bodies(&self.robot, &self.gripper, opening_m)?,
-        );
+        )?;
         if let Some(t_tcp_part) = t_tcp_part {
             let t_tool0_part = self.t_tool0_tcp() * t_tcp_part;
             world.replace_bodies(
@@ -208,7 +208,7 @@ impl Cell {
                     &self.part,
                     &t_tool0_part,
                 )],
-            );
+            )?;
             world.allow(tool_bodies::PART, tool_bodies::GRIPPER);
             world.allow(tool_bodies::PART, tool_bodies::CAMERA);
         }

@@ -1,0 +1,131 @@
+//! The bodies posed at one configuration, and a uniform view of any checked pair: pairs are
+//! numbered body-obstacle first, then body-body, so every query walks one list.
+
+use nalgebra::Isometry3;
+use parry3d::glamx::{Mat3, Vec3};
+use parry3d::math::Pose;
+use parry3d::shape::SupportMap;
+
+use super::{CollisionPair, CollisionWorld, MAX_BODIES, MAX_LINKS};
+use crate::cell::shape::{Aabb, Obb, pose_from_iso};
+use crate::kinematics::JointVector;
+
+/// Poses of every body for one configuration, with their bounding boxes.
+pub(super) struct Posed {
+    pub poses: [Pose; MAX_BODIES],
+    pub boxes: [Aabb; MAX_BODIES],
+    pub obbs: [Obb; MAX_BODIES],
+}
+
+/// The two solids of one checked pair at one configuration.
+pub(super) struct PairView<'a> {
+    pub pose_a: &'a Pose,
+    pub shape_a: &'a dyn SupportMap,
+    pub name_a: &'a str,
+    pub pose_b: &'a Pose,
+    pub shape_b: &'a dyn SupportMap,
+    pub name_b: &'a str,
+    /// A cheap lower bound on their distance (bounding boxes), metres.
+    pub lower_bound: f32,
+}
+
+impl PairView<'_> {
+    pub fn within(&self, margin: f32) -> bool {
+        super::within(self.pose_a, self.shape_a, self.pose_b, self.shape_b, margin)
+    }
+
+    pub fn distance(&self) -> f32 {
+        super::distance(self.pose_a, self.shape_a, self.pose_b, self.shape_b)
+    }
+
+    pub fn names(&self) -> CollisionPair {
+        CollisionPair {
+            a: self.name_a.to_string(),
+            b: self.name_b.to_string(),
+        }
+    }
+}
+
+/// A lower bound on the distance between two boxes: their AABB gap, or when the AABBs
+/// overlap, the separating-axis gap of the oriented boxes.
+fn lower_bound(aabb_a: &Aabb, obb_a: &Obb, aabb_b: &Aabb, obb_b: &Obb) -> f32 {
+    let d = aabb_a.distance(aabb_b);
+    if d > 0.0 { d } else { obb_a.separation(obb_b) }
+}
+
+impl CollisionWorld {
+    /// Every body posed at `q` (the world holds at most [`MAX_BODIES`]).
+    pub(super) fn pose_bodies(&self, q: &JointVector) -> Posed {
+        let mut frames = [Isometry3::identity(); MAX_LINKS];
+        let n = self.chain.link_names().len().min(MAX_LINKS);
+        self.chain.fk_links(q, &mut frames[..n]);
+        let mut link_pose: [Option<Pose>; MAX_LINKS] = [None; MAX_LINKS];
+        let empty_box = Aabb {
+            min: Vec3::ZERO,
+            max: Vec3::ZERO,
+        };
+        let empty_obb = Obb {
+            centre: Vec3::ZERO,
+            axes: Mat3::IDENTITY,
+            half: Vec3::ZERO,
+        };
+        let mut posed = Posed {
+            poses: [Pose::IDENTITY; MAX_BODIES],
+            boxes: [empty_box; MAX_BODIES],
+            obbs: [empty_obb; MAX_BODIES],
+        };
+        for (i, b) in self.bodies.iter().enumerate() {
+            let pose = *link_pose[b.link].get_or_insert_with(|| pose_from_iso(&frames[b.link]));
+            posed.poses[i] = pose;
+            posed.boxes[i] = Aabb::of_box(&pose, &b.local_box);
+            posed.obbs[i] = Obb::of_box(&pose, &b.local_box);
+        }
+        posed
+    }
+
+    /// How many pairs a query checks.
+    pub(super) fn pair_total(&self) -> usize {
+        self.pairs.body_obstacle.len() + self.pairs.body_body.len()
+    }
+
+    /// Pair number `p` at the configuration `posed` (body-obstacle pairs first).
+    pub(super) fn pair_view<'a>(&'a self, posed: &'a Posed, p: usize) -> PairView<'a> {
+        let n_bo = self.pairs.body_obstacle.len();
+        if p < n_bo {
+            let (b, o) = self.pairs.body_obstacle[p];
+            let (b, o) = (usize::from(b), usize::from(o));
+            let (body, obstacle) = (&self.bodies[b], &self.obstacles[o]);
+            PairView {
+                pose_a: &posed.poses[b],
+                shape_a: body.shape.support_map(),
+                name_a: &body.name,
+                pose_b: &obstacle.pose,
+                shape_b: obstacle.shape.support_map(),
+                name_b: &obstacle.name,
+                lower_bound: lower_bound(
+                    &posed.boxes[b],
+                    &posed.obbs[b],
+                    &obstacle.aabb,
+                    &obstacle.obb,
+                ),
+            }
+        } else {
+            let (a, b) = self.pairs.body_body[p - n_bo];
+            let (a, b) = (usize::from(a), usize::from(b));
+            PairView {
+                pose_a: &posed.poses[a],
+                shape_a: self.bodies[a].shape.support_map(),
+                name_a: &self.bodies[a].name,
+                pose_b: &posed.poses[b],
+                shape_b: self.bodies[b].shape.support_map(),
+                name_b: &self.bodies[b].name,
+                lower_bound: lower_bound(
+                    &posed.boxes[a],
+                    &posed.obbs[a],
+                    &posed.boxes[b],
+                    &posed.obbs[b],
+                ),
+            }
+        }
+    }
+}
