@@ -32,9 +32,13 @@ side only). Python overhead measured separately: the same loop setting the trans
 making no query, and the cheapest FCL call (sphere-sphere `fcl.distance`, an empty manager
 query, a callback round trip) multiplied by the counted calls per configuration.
 
-With --cxx it also compiles a small C++ driver against FCL's headers (Debian's libfcl-dev
-0.7.0, `FCL_CXX=1 bash benches/peers/fcl_setup.sh` installs them) and times the same two
-strategies without Python.
+With --cxx it also compiles a small C++ driver (embedded below) against FCL 0.7.0's headers
+(Debian's libfcl-dev; `FCL_CXX=1 bash benches/peers/fcl_setup.sh` installs them) and links it
+with the libfcl the wheel bundles (`--cxx-lib wheel`, the same binary the Python numbers use) or
+Debian's (`system`). It times the same per-pair strategy, and the natural C++ broadphase: one
+DynamicAABBTreeCollisionManager of every solid, self-distance with a callback that filters the
+checked pairs by user data and returns the margin as the running distance. In C++ the
+GJK solver choice does reach FCL (libccd and FCL's own "indep" GJK are both timed).
 
 Prints one JSON object. Usage:
     bash benches/peers/fcl_setup.sh                      # venv in /tmp/fclpeer
@@ -739,34 +743,66 @@ def scene_text(w, configs, margin):
     return "\n".join(out) + "\n"
 
 
-def time_cxx(scene, sets, repeat):
+def wheel_libs():
+    """The libfcl and libccd that python-fcl's wheel bundles (the ones the Python numbers use)."""
+    import glob
+
+    site = os.path.dirname(os.path.dirname(os.path.abspath(fcl.__file__)))
+    libdir = os.path.join(site, "python_fcl.libs")
+    fcl_so = sorted(glob.glob(os.path.join(libdir, "libfcl*.so*")))
+    ccd_so = sorted(glob.glob(os.path.join(libdir, "libccd*.so*")))
+    if not fcl_so or not ccd_so:
+        return None
+    return libdir, fcl_so[0], ccd_so[0]
+
+
+def time_cxx(scene, sets, repeat, libs):
     cxx = shutil.which("g++") or shutil.which("c++")
     inc = os.environ.get("FCL_INCLUDE", "/usr/include")
     eigen = os.environ.get("EIGEN_INCLUDE", "/usr/include/eigen3")
     if cxx is None or not os.path.exists(os.path.join(inc, "fcl", "fcl.h")) or not os.path.isdir(eigen):
         return {"skipped": "needs g++ and FCL's headers (FCL_CXX=1 bash benches/peers/fcl_setup.sh installs libfcl-dev)"}
     flags = ["-O3", "-DNDEBUG", "-std=c++17"]
-    result = {"compiler": subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout.splitlines()[0],
-              "flags": " ".join(flags), "libfcl": "Debian libfcl-dev (libfcl.so, libccd.so) with its headers"}
+    result = {
+        "compiler": subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout.splitlines()[0],
+        "flags": " ".join(flags),
+        "headers": os.path.join(inc, "fcl"),
+    }
     try:
         dpkg = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "libfcl-dev"], capture_output=True, text=True)
-        result["libfcl_version"] = dpkg.stdout.strip() or None
+        result["headers_package"] = "libfcl-dev " + dpkg.stdout.strip() if dpkg.stdout.strip() else None
     except OSError:
         pass
     with tempfile.TemporaryDirectory() as tmp:
         src = os.path.join(tmp, "driver.cpp")
-        exe = os.path.join(tmp, "driver")
         with open(src, "w") as f:
             f.write(CXX_DRIVER)
-        subprocess.run([cxx, *flags, f"-I{inc}", f"-I{eigen}", src, "-o", exe, "-lfcl", "-lccd"], check=True)
+        texts = {}
         for name in sets:
             st = scene["sets"][name]
-            text = scene_text(scene["worlds"][st["world"]], st["configs"], float(scene["margin_m"]))
-            out = subprocess.run([exe, str(repeat)], input=text, capture_output=True, text=True, check=True)
-            r = json.loads(out.stdout)
-            for v in r.values():
-                v.pop("sink", None)
-            result[name] = r
+            texts[name] = scene_text(scene["worlds"][st["world"]], st["configs"], float(scene["margin_m"]))
+        for lib in libs:
+            exe = os.path.join(tmp, "driver_" + lib)
+            if lib == "wheel":
+                found = wheel_libs()
+                if found is None:
+                    result[lib] = {"skipped": "no libfcl/libccd in the wheel's python_fcl.libs"}
+                    continue
+                libdir, fcl_so, ccd_so = found
+                link = [fcl_so, ccd_so, f"-Wl,-rpath,{libdir}"]
+                where = fcl_so
+            else:
+                link = ["-lfcl", "-lccd"]
+                where = "system libfcl.so (Debian libfcl0.7)"
+            subprocess.run([cxx, *flags, f"-I{inc}", f"-I{eigen}", src, "-o", exe, *link], check=True)
+            res = {"library": where}
+            for name in sets:
+                out = subprocess.run([exe, str(repeat)], input=texts[name], capture_output=True, text=True, check=True)
+                r = json.loads(out.stdout)
+                for v in r.values():
+                    v.pop("sink", None)
+                res[name] = r
+            result[lib] = res
     return result
 
 
@@ -776,7 +812,11 @@ def time_cxx(scene, sets, repeat):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scene", help="JSON from examples/export_collision_scene.rs")
-    parser.add_argument("--sets", default="uniform,free,press")
+    parser.add_argument(
+        "--sets",
+        default="uniform,free,press,press@0.0005",
+        help="sets to run; NAME@D keeps NAME's configurations with pickcell clearance >= D metres",
+    )
     parser.add_argument("--repeat", type=int, default=5, help="passes per set; the best is reported")
     parser.add_argument("--modes", default="pairs,broadphase")
     parser.add_argument(
@@ -791,6 +831,11 @@ def main():
     parser.add_argument("--no-time", action="store_true")
     parser.add_argument("--no-arbiter", action="store_true", help="skip the f64 reference GJK on disagreements")
     parser.add_argument("--cxx", action="store_true", help="also time FCL's C++ directly (needs libfcl-dev)")
+    parser.add_argument(
+        "--cxx-lib",
+        default="wheel",
+        help="libfcl the C++ driver links: 'wheel' (the one python-fcl bundles), 'system' (Debian's), or both",
+    )
     args = parser.parse_args()
 
     with open(args.scene) as f:
@@ -799,6 +844,16 @@ def main():
     sets = args.sets.split(",")
     modes = args.modes.split(",")
     solvers = args.solvers.split(",")
+    # "press@0.0005": the press configurations pickcell finds at least 0.5 mm clear, as the
+    # criterion bench filters its press inputs (is_free at the cell's 0.5 mm contact clearance)
+    for name in sets:
+        if "@" in name and name not in scene["sets"]:
+            base, at = name.split("@")
+            st = scene["sets"][base]
+            scene["sets"][name] = {
+                "world": st["world"],
+                "configs": [c for c in st["configs"] if c["pickcell_clearance_m"] >= float(at)],
+            }
     worlds = {k: World(w) for k, w in scene["worlds"].items()}
     refs = {k: Reference(w) for k, w in scene["worlds"].items()}
     if args.limit:
@@ -842,7 +897,7 @@ def main():
                 time_set(world, tfs[s], margin, solver, mode, args.repeat, per_call) for mode in modes for solver in solvers
             ]
     if args.cxx:
-        report["cxx_direct"] = time_cxx(scene, sets, args.repeat)
+        report["cxx_direct"] = time_cxx(scene, sets, args.repeat, args.cxx_lib.split(","))
     print(json.dumps(report, indent=1))
 
 

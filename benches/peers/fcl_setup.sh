@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Creates a Python venv with python-fcl (FCL's Python binding, wheels bundle libfcl) and numpy,
-# for benches/peers/fcl_peer.py.
+# Creates a Python venv with python-fcl (FCL's Python binding; its wheels bundle libfcl and
+# libccd) and numpy, for benches/peers/fcl_peer.py.
 #
-#   bash benches/peers/fcl_setup.sh [VENV]        # default /tmp/fclpeer, or $FCLPEER_VENV
-#   $VENV/bin/python benches/peers/fcl_peer.py /tmp/collision_scene.json
+#   bash benches/peers/fcl_setup.sh [VENV]            # default /tmp/fclpeer, or $FCLPEER_VENV
+#   FCL_CXX=1 bash benches/peers/fcl_setup.sh         # also FCL's C++ headers (apt libfcl-dev), for --cxx
+#   $VENV/bin/python benches/peers/fcl_peer.py /tmp/collision_scene.json --cxx
 #
-# FCL_VERSION pins the python-fcl version (default: the one the README's numbers were taken
-# with; set FCL_VERSION= to take the newest).
+# FCL_VERSION pins python-fcl (default: the version the README's numbers were taken with; set
+# FCL_VERSION= for the newest on the index).
 set -euo pipefail
 
 VENV="${1:-${FCLPEER_VENV:-/tmp/fclpeer}}"
@@ -25,8 +26,19 @@ if [ -n "$FCL_VERSION" ]; then
 else
   "$VENV/bin/pip" install --quiet python-fcl numpy
 fi
-"$VENV/bin/python" - <<'EOF'
+"$VENV/bin/python" - <<'PYEOF'
 import importlib.metadata as md
 import fcl, numpy
 print("python-fcl", md.version("python-fcl"), "numpy", numpy.__version__, "module", fcl.__file__)
-EOF
+PYEOF
+
+if [ "${FCL_CXX:-0}" = "1" ]; then
+  # headers of the same FCL version (0.7.0) as the wheel's libfcl, plus Eigen and libccd headers
+  if ! dpkg -s libfcl-dev >/dev/null 2>&1; then
+    SUDO=""
+    [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+    $SUDO apt-get update -qq
+    $SUDO apt-get install -y -qq --no-install-recommends libfcl-dev g++
+  fi
+  dpkg-query -W -f='libfcl-dev ${Version}\n' libfcl-dev
+fi

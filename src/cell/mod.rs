@@ -8,6 +8,7 @@ mod build;
 pub mod collision;
 mod error;
 pub mod gripper;
+mod hull_support;
 pub mod selfcheck;
 pub mod shape;
 pub mod summary;

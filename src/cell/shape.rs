@@ -7,13 +7,15 @@
 use nalgebra::{Isometry3, Point3};
 use parry3d::glamx::{Mat3, Quat, Vec3};
 use parry3d::math::Pose;
-use parry3d::shape::{ConvexPolyhedron, Cuboid, SupportMap};
+use parry3d::shape::{Cuboid, SupportMap};
+
+use super::hull_support::HullSupport;
 
 /// A convex solid the collision world can test with GJK.
 #[derive(Debug, Clone)]
 pub enum ConvexShape {
     Cuboid(Cuboid),
-    Hull(ConvexPolyhedron),
+    Hull(HullSupport),
 }
 
 impl ConvexShape {
@@ -28,11 +30,12 @@ impl ConvexShape {
 
     /// The convex hull of `points` (metres, in the shape's frame); `None` when the points are
     /// fewer than four, flat or not finite. The hull is computed in f64 by
-    /// [`crate::geometry::convex_hull`] (parry's own hull asserts on degenerate input).
+    /// [`crate::geometry::convex_hull`] (parry's own hull asserts on degenerate input) and
+    /// searched by hill climbing ([`HullSupport`]).
     pub fn hull(points: &[Point3<f64>]) -> Option<ConvexShape> {
         let hull = crate::geometry::convex_hull(points).ok()?;
         let pts: Vec<Vec3> = hull.vertices.iter().map(vec_from_point).collect();
-        ConvexPolyhedron::from_convex_mesh(pts, &hull.triangles).map(ConvexShape::Hull)
+        HullSupport::new(pts, &hull.triangles).map(ConvexShape::Hull)
     }
 
     /// The shape as GJK sees it.
@@ -161,21 +164,37 @@ impl Obb {
     /// projections on the 15 separating-axis candidates (0 when every projection overlaps).
     /// The gap along any unit direction never exceeds the Euclidean distance.
     pub fn separation(&self, other: &Obb) -> f32 {
+        self.gaps(other, f32::INFINITY)
+    }
+
+    /// Whether the boxes are farther apart than `margin` along some separating axis (a proof
+    /// that they are farther than `margin` apart); stops at the first such axis.
+    pub fn separated_by(&self, other: &Obb, margin: f32) -> bool {
+        self.gaps(other, margin) > margin
+    }
+
+    /// The largest projection gap, or the first one above `stop`.
+    fn gaps(&self, other: &Obb, stop: f32) -> f32 {
         let d = other.centre - self.centre;
-        let mut best = 0.0f32;
-        let mut probe = |axis: Vec3| {
-            let gap = d.dot(axis).abs() - self.radius_along(axis) - other.radius_along(axis);
-            best = best.max(gap);
-        };
+        let gap =
+            |axis: Vec3| d.dot(axis).abs() - self.radius_along(axis) - other.radius_along(axis);
         let a = [self.axes.x_axis, self.axes.y_axis, self.axes.z_axis];
         let b = [other.axes.x_axis, other.axes.y_axis, other.axes.z_axis];
+        let mut best = 0.0f32;
+        // face normals first: they separate most pairs, and need no normalisation
         for axis in a.iter().chain(b.iter()) {
-            probe(*axis);
+            best = best.max(gap(*axis));
+            if best > stop {
+                return best;
+            }
         }
         for x in &a {
             for y in &b {
                 if let Some(axis) = x.cross(*y).try_normalize() {
-                    probe(axis);
+                    best = best.max(gap(axis));
+                    if best > stop {
+                        return best;
+                    }
                 }
             }
         }

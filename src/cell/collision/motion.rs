@@ -57,13 +57,9 @@ impl CollisionWorld {
                     continue;
                 }
                 let pair = self.pair_view(&posed, p);
-                let cheap =
-                    pair.lower_bound >= margin && pair.lower_bound - keep >= CHEAP_STEP * sweep[p];
-                let d = if cheap {
-                    pair.lower_bound
-                } else {
-                    pair.distance()
-                };
+                let bound = pair.lower_bound();
+                let cheap = bound >= margin && bound - keep >= CHEAP_STEP * sweep[p];
+                let d = if cheap { bound } else { pair.distance() };
                 if d < margin {
                     return MotionCheck::Collides {
                         t: f64::from(t),

@@ -25,11 +25,24 @@ pub(super) struct PairView<'a> {
     pub pose_b: &'a Pose,
     pub shape_b: &'a dyn SupportMap,
     pub name_b: &'a str,
-    /// A cheap lower bound on their distance (bounding boxes), metres.
-    pub lower_bound: f32,
+    aabb_a: &'a Aabb,
+    obb_a: &'a Obb,
+    aabb_b: &'a Aabb,
+    obb_b: &'a Obb,
 }
 
 impl PairView<'_> {
+    /// A cheap lower bound on their distance: the gap of their axis-aligned boxes or, when
+    /// those overlap, of their oriented boxes (separating axes), metres.
+    pub fn lower_bound(&self) -> f32 {
+        let d = self.aabb_a.distance(self.aabb_b);
+        if d > 0.0 {
+            d
+        } else {
+            self.obb_a.separation(self.obb_b)
+        }
+    }
+
     pub fn within(&self, margin: f32) -> bool {
         super::within(self.pose_a, self.shape_a, self.pose_b, self.shape_b, margin)
     }
@@ -44,13 +57,6 @@ impl PairView<'_> {
             b: self.name_b.to_string(),
         }
     }
-}
-
-/// A lower bound on the distance between two boxes: their AABB gap, or when the AABBs
-/// overlap, the separating-axis gap of the oriented boxes.
-fn lower_bound(aabb_a: &Aabb, obb_a: &Obb, aabb_b: &Aabb, obb_b: &Obb) -> f32 {
-    let d = aabb_a.distance(aabb_b);
-    if d > 0.0 { d } else { obb_a.separation(obb_b) }
 }
 
 impl CollisionWorld {
@@ -88,6 +94,33 @@ impl CollisionWorld {
         self.pairs.body_obstacle.len() + self.pairs.body_body.len()
     }
 
+    /// Whether the bounding boxes of pair number `p` already prove it farther apart than
+    /// `margin` (cheaper than building its [`PairView`]).
+    pub(super) fn pair_separated_by(&self, posed: &Posed, p: usize, margin: f32) -> bool {
+        let n_bo = self.pairs.body_obstacle.len();
+        let (aabb_a, obb_a, aabb_b, obb_b) = if p < n_bo {
+            let (b, o) = self.pairs.body_obstacle[p];
+            let (b, o) = (usize::from(b), usize::from(o));
+            let obstacle = &self.obstacles[o];
+            (
+                &posed.boxes[b],
+                &posed.obbs[b],
+                &obstacle.aabb,
+                &obstacle.obb,
+            )
+        } else {
+            let (a, b) = self.pairs.body_body[p - n_bo];
+            let (a, b) = (usize::from(a), usize::from(b));
+            (
+                &posed.boxes[a],
+                &posed.obbs[a],
+                &posed.boxes[b],
+                &posed.obbs[b],
+            )
+        };
+        aabb_a.distance(aabb_b) > margin || obb_a.separated_by(obb_b, margin)
+    }
+
     /// Pair number `p` at the configuration `posed` (body-obstacle pairs first).
     pub(super) fn pair_view<'a>(&'a self, posed: &'a Posed, p: usize) -> PairView<'a> {
         let n_bo = self.pairs.body_obstacle.len();
@@ -102,12 +135,10 @@ impl CollisionWorld {
                 pose_b: &obstacle.pose,
                 shape_b: obstacle.shape.support_map(),
                 name_b: &obstacle.name,
-                lower_bound: lower_bound(
-                    &posed.boxes[b],
-                    &posed.obbs[b],
-                    &obstacle.aabb,
-                    &obstacle.obb,
-                ),
+                aabb_a: &posed.boxes[b],
+                obb_a: &posed.obbs[b],
+                aabb_b: &obstacle.aabb,
+                obb_b: &obstacle.obb,
             }
         } else {
             let (a, b) = self.pairs.body_body[p - n_bo];
@@ -119,12 +150,10 @@ impl CollisionWorld {
                 pose_b: &posed.poses[b],
                 shape_b: self.bodies[b].shape.support_map(),
                 name_b: &self.bodies[b].name,
-                lower_bound: lower_bound(
-                    &posed.boxes[a],
-                    &posed.obbs[a],
-                    &posed.boxes[b],
-                    &posed.obbs[b],
-                ),
+                aabb_a: &posed.boxes[a],
+                obb_a: &posed.obbs[a],
+                aabb_b: &posed.boxes[b],
+                obb_b: &posed.obbs[b],
             }
         }
     }

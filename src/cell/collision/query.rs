@@ -19,8 +19,9 @@ impl CollisionWorld {
         let margin = margin_m as f32;
         let posed = self.pose_bodies(q);
         (0..self.pair_total())
+            .filter(|&p| !self.pair_separated_by(&posed, p, margin))
             .map(|p| self.pair_view(&posed, p))
-            .find(|pair| pair.lower_bound <= margin && pair.within(margin))
+            .find(|pair| pair.within(margin))
             .map(|pair| pair.names())
     }
 
@@ -40,8 +41,8 @@ impl CollisionWorld {
             .iter()
             .enumerate()
             .filter(|(i, _)| {
-                let pair = self.pair_view(&posed, n_bo + i);
-                pair.lower_bound <= margin && pair.within(margin)
+                !self.pair_separated_by(&posed, n_bo + i, margin)
+                    && self.pair_view(&posed, n_bo + i).within(margin)
             })
             .map(|(_, &(a, b))| (usize::from(a), usize::from(b)))
             .collect()
@@ -56,7 +57,7 @@ impl CollisionWorld {
         };
         for p in 0..self.pair_total() {
             let pair = self.pair_view(&posed, p);
-            if f64::from(pair.lower_bound) >= best.distance_m {
+            if f64::from(pair.lower_bound()) >= best.distance_m {
                 continue;
             }
             let d = f64::from(pair.distance());
