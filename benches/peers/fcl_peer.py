@@ -23,6 +23,12 @@ Strategies (all FCL, all answer the same question; `--modes`):
   FCL 0.7's CollisionRequest has no security margin (that is hpp-fcl/coal), so `collide`
   cannot answer the question; its distance query is the way.
 
+GJK solver: python-fcl 0.7.0.x declares `DistanceRequestd(bool, bool, GJKSolverType)` while FCL
+0.7's constructor is `(bool, bool, S rel_err, S abs_err, S distance_tolerance, GJKSolverType)`,
+so `DistanceRequest(gjk_solver_type=...)` lands in `rel_err` and every Python distance query runs
+FCL's default libccd GJK (the results are bit-identical with either setting). Hence `--solvers
+libccd` by default; the C++ driver below times both solvers.
+
 Agreement: every configuration's verdict (each mode) against `pickcell_collides`, and the
 minimum `fcl.distance` over all checked pairs against `pickcell_clearance_m`.
 
@@ -52,7 +58,6 @@ import math
 import os
 import shutil
 import subprocess
-import sys
 import tempfile
 import time
 
@@ -292,9 +297,7 @@ class World:
         self.obstacle_queries = []  # (body object, manager)
         self.body_queries = []
         self.moving_managers = []
-        self._keep = []
-        n = len(self.bodies)
-        for i in range(n):
+        for i in range(len(self.bodies)):
             obs = [self.obstacles[o] for b, o in self.bo if b == i]
             if obs:
                 m = fcl.DynamicAABBTreeCollisionManager()
@@ -535,7 +538,6 @@ def verify(world, ref_world, configs, tfs, margin, solvers, modes, tol, arbitrat
         if case is not None:
             clearance_cases.append(case)
     # arbitrate with the independent f64 GJK: on every pair that could be the minimum
-    judged = []
     for case in verdict_cases + clearance_cases:
         ds = case.pop("ds")
         if not arbitrate:

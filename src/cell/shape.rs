@@ -126,6 +126,20 @@ impl Aabb {
         }
     }
 
+    /// The world AABB of an oriented box.
+    pub fn of_obb(obb: &Obb) -> Aabb {
+        let m = obb.axes;
+        let half = Vec3::new(
+            m.row(0).abs().dot(obb.half),
+            m.row(1).abs().dot(obb.half),
+            m.row(2).abs().dot(obb.half),
+        );
+        Aabb {
+            min: obb.centre - half,
+            max: obb.centre + half,
+        }
+    }
+
     /// A lower bound on the distance between anything inside `self` and anything inside
     /// `other` (0 when they overlap).
     pub fn distance(&self, other: &Aabb) -> f32 {

@@ -15,7 +15,7 @@ use crate::kinematics::JointVector;
 const MIN_ADVANCE_M: f32 = 1.0e-4;
 /// Fraction of a motion below which the exact distance is computed rather than stepping on a
 /// bounding-box bound (the exact distance is larger, so it allows a longer step).
-const CHEAP_STEP: f32 = 0.1;
+const CHEAP_STEP: f32 = 0.02;
 /// Evaluations of the robot pose allowed in one motion check before it gives up.
 const MAX_MOTION_EVALUATIONS: u32 = 200_000;
 
@@ -36,6 +36,7 @@ impl CollisionWorld {
         let margin = margin_m as f32;
         let keep = margin * 0.5;
         let sweep = self.pair_sweeps(q0, q1);
+        let bodies_of: Vec<u32> = (0..sweep.len()).map(|p| self.pair_body_mask(p)).collect();
         let mut due = vec![0.0f32; sweep.len()];
         let mut t = 0.0f32;
         // Pairs due before `horizon` are examined together with the one due now: examining
@@ -51,7 +52,12 @@ impl CollisionWorld {
                 };
             }
             let q: JointVector = std::array::from_fn(|j| q0[j] + (q1[j] - q0[j]) * f64::from(t));
-            let posed = self.pose_bodies(&q);
+            let needed = due
+                .iter()
+                .zip(&bodies_of)
+                .filter(|(next, _)| **next <= horizon)
+                .fold(0u32, |m, (_, b)| m | b);
+            let posed = self.pose_some_bodies(&q, needed);
             for (p, next) in due.iter_mut().enumerate() {
                 if *next > horizon {
                     continue;

@@ -62,6 +62,22 @@ impl PairView<'_> {
 impl CollisionWorld {
     /// Every body posed at `q` (the world holds at most [`MAX_BODIES`]).
     pub(super) fn pose_bodies(&self, q: &JointVector) -> Posed {
+        self.pose_some_bodies(q, u32::MAX)
+    }
+
+    /// Bit `i` set: body `i` takes part in pair `p` (for posing only the bodies needed).
+    pub(super) fn pair_body_mask(&self, p: usize) -> u32 {
+        let n_bo = self.pairs.body_obstacle.len();
+        if p < n_bo {
+            1 << self.pairs.body_obstacle[p].0
+        } else {
+            let (a, b) = self.pairs.body_body[p - n_bo];
+            (1 << a) | (1 << b)
+        }
+    }
+
+    /// The bodies whose bit is set in `mask` posed at `q` (the others are left at identity).
+    pub(super) fn pose_some_bodies(&self, q: &JointVector, mask: u32) -> Posed {
         let mut frames = [Isometry3::identity(); MAX_LINKS];
         let n = self.chain.link_names().len().min(MAX_LINKS);
         self.chain.fk_links(q, &mut frames[..n]);
@@ -81,10 +97,13 @@ impl CollisionWorld {
             obbs: [empty_obb; MAX_BODIES],
         };
         for (i, b) in self.bodies.iter().enumerate() {
+            if mask & (1 << i) == 0 {
+                continue;
+            }
             let pose = *link_pose[b.link].get_or_insert_with(|| pose_from_iso(&frames[b.link]));
             posed.poses[i] = pose;
-            posed.boxes[i] = Aabb::of_box(&pose, &b.local_box);
             posed.obbs[i] = Obb::of_box(&pose, &b.local_box);
+            posed.boxes[i] = Aabb::of_obb(&posed.obbs[i]);
         }
         posed
     }
