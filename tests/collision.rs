@@ -308,3 +308,112 @@ fn the_gripper_alone_is_checked_at_a_tool_pose() {
         .unwrap();
     assert_eq!(hit.b, "light_table_body");
 }
+
+/// The vertices of body `name` in its own link frame, f64.
+fn local_vertices(world: &CollisionWorld, name: &str) -> (usize, Vec<Point3<f64>>) {
+    let b = world.bodies().iter().find(|b| b.name == name).unwrap();
+    let v = b
+        .shape
+        .vertices()
+        .iter()
+        .map(|v| Point3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z)))
+        .collect();
+    (b.link, v)
+}
+
+#[test]
+fn self_collisions_are_found_and_the_allow_list_silences_them() {
+    let cell = cell();
+    let world = empty_world(&cell);
+    let chain = world.chain();
+    let (link_a, verts_a) = local_vertices(&world, "upper_arm_link");
+    let (link_b, verts_b) = local_vertices(&world, "wrist_3_link");
+    // an f64 hull of the upper arm, and plane tests: independent of GJK
+    let hull = pickcell::geometry::convex_hull(&verts_a).unwrap();
+    let planes: Vec<(Vector3<f64>, Point3<f64>)> = hull
+        .triangles
+        .iter()
+        .zip(hull.face_normals())
+        .map(|(t, n)| (n, hull.vertices[t[0] as usize]))
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    // fold the elbow so that the wrist comes back to the upper arm, until a vertex of the last
+    // wrist link lies 5 mm deep inside the upper arm
+    let q = (0..20_000)
+        .map(|_| -> JointVector {
+            let elbow = rng.random_range(2.6..3.1) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            [
+                0.0,
+                rng.random_range(-3.0..3.0),
+                elbow,
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+                0.0,
+            ]
+        })
+        .find(|q| {
+            let t_a_b = chain.fk(q, link_a).inverse() * chain.fk(q, link_b);
+            verts_b.iter().any(|v| {
+                let p = t_a_b * v;
+                planes.iter().all(|(n, o)| n.dot(&(p - o)) < -0.005)
+            })
+        })
+        .expect("no folded configuration puts the wrist into the upper arm");
+    // with every other pair allowed, the collision found is this one
+    let mut only_pair = world.clone();
+    let groups: std::collections::BTreeSet<String> =
+        world.bodies().iter().map(|b| b.group.clone()).collect();
+    for x in &groups {
+        for y in &groups {
+            if !((x == "upper_arm_link" && y == "wrist_3_link")
+                || (y == "upper_arm_link" && x == "wrist_3_link"))
+            {
+                only_pair.allow(x, y);
+            }
+        }
+    }
+    let hit = only_pair
+        .first_collision(&q, 0.0)
+        .expect("a vertex 5 mm inside another solid is a collision");
+    assert_eq!(
+        (hit.a.as_str(), hit.b.as_str()),
+        ("upper_arm_link", "wrist_3_link")
+    );
+    assert_eq!(only_pair.clearance(&q).distance_m, 0.0);
+    // and allowing it too silences it, like an SRDF's disable_collisions
+    only_pair.allow("wrist_3_link", "upper_arm_link");
+    assert!(only_pair.first_collision(&q, 0.0).is_none());
+}
+
+#[test]
+fn a_part_lying_next_to_the_grasped_one_blocks_the_fingers() {
+    let cell = cell();
+    let grasp = &cell.file.grasps[0];
+    let normal = Vector3::from(grasp.rest_normal_part);
+    let t_part_tcp = Cell::t_part_tcp(grasp);
+    let mut world = cell
+        .world_with(grasp.pregrasp_opening_mm * 1e-3, None)
+        .unwrap();
+    let target = cell.part_on_table(0.0, 0.0, 0.0, &normal);
+    let tool0 = cell.tool0_for_tcp(&(target * t_part_tcp));
+    assert!(
+        world
+            .first_tool_collision(&tool0, cell.contact_clearance_m)
+            .is_none()
+    );
+    // a second part 12 mm to the side, where a finger comes down (the fingers close along y)
+    let neighbour = cell.part_on_table(0.0, 0.012, 0.0, &normal);
+    world.replace_obstacles("part_", vec![cell.part_obstacle(1, &neighbour)]);
+    let hit = world
+        .first_tool_collision(&tool0, cell.contact_clearance_m)
+        .expect("the finger lands on the neighbour");
+    assert_eq!(hit.b, "part_1");
+    // 60 mm away it is out of the way
+    let far = cell.part_on_table(0.0, 0.06, 0.0, &normal);
+    world.replace_obstacles("part_", vec![cell.part_obstacle(1, &far)]);
+    assert!(
+        world
+            .first_tool_collision(&tool0, cell.contact_clearance_m)
+            .is_none()
+    );
+}
