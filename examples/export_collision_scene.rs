@@ -30,7 +30,7 @@ fn hull_json(shape: &ConvexShape) -> Value {
     let points: Vec<Point3<f64>> = shape
         .vertices()
         .iter()
-        .map(|v| Point3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z)))
+        .map(|v| Point3::new(v.x, v.y, v.z))
         .collect();
     let hull = pickcell::geometry::convex_hull(&points).expect("solids are hulls");
     json!({
@@ -63,10 +63,10 @@ fn world_json(world: &CollisionWorld) -> Value {
             let h = c.half_extents;
             let p = o.pose;
             let iso = Isometry3::from_parts(
-                nalgebra::Translation3::new(f64::from(p.translation.x), f64::from(p.translation.y), f64::from(p.translation.z)),
-                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(f64::from(p.rotation.w), f64::from(p.rotation.x), f64::from(p.rotation.y), f64::from(p.rotation.z))),
+                nalgebra::Translation3::new(p.translation.x, p.translation.y, p.translation.z),
+                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z)),
             );
-            json!({"name": o.name, "box_size_m": [2.0 * f64::from(h.x), 2.0 * f64::from(h.y), 2.0 * f64::from(h.z)], "pose": matrix(&iso)})
+            json!({"name": o.name, "box_size_m": [2.0 * h.x, 2.0 * h.y, 2.0 * h.z], "pose": matrix(&iso)})
         }).collect::<Vec<_>>(),
         "body_obstacle_pairs": bo,
         "body_body_pairs": bb,

@@ -32,10 +32,7 @@ fn robot_vertices(world: &CollisionWorld, q: &JointVector) -> Vec<(String, Point
     for b in world.bodies() {
         let t = world.chain().fk(q, b.link);
         for v in b.shape.vertices() {
-            out.push((
-                b.name.clone(),
-                t * Point3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z)),
-            ));
+            out.push((b.name.clone(), t * Point3::new(v.x, v.y, v.z)));
         }
     }
     out
@@ -316,7 +313,7 @@ fn local_vertices(world: &CollisionWorld, name: &str) -> (usize, Vec<Point3<f64>
         .shape
         .vertices()
         .iter()
-        .map(|v| Point3::new(f64::from(v.x), f64::from(v.y), f64::from(v.z)))
+        .map(|v| Point3::new(v.x, v.y, v.z))
         .collect();
     (b.link, v)
 }
@@ -416,4 +413,152 @@ fn a_part_lying_next_to_the_grasped_one_blocks_the_fingers() {
             .first_tool_collision(&tool0, cell.contact_clearance_m)
             .is_none()
     );
+}
+
+/// Closest distance between segments `p0-p1` and `q0-q1` (clamped parameters, exact).
+fn segment_segment(p0: &Point3<f64>, p1: &Point3<f64>, q0: &Point3<f64>, q1: &Point3<f64>) -> f64 {
+    let (d1, d2, r) = (p1 - p0, q1 - q0, p0 - q0);
+    let (a, e, f) = (d1.dot(&d1), d2.dot(&d2), d2.dot(&r));
+    let (c, b) = (d1.dot(&r), d1.dot(&d2));
+    let denom = a * e - b * b;
+    let mut s = if denom > 1e-18 {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    ((p0 + d1 * s) - (q0 + d2 * t)).norm()
+}
+
+/// Distance from `p` to triangle `abc` (exact: inside the prism, the plane distance; else the
+/// nearest edge).
+fn point_triangle(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>, c: &Point3<f64>) -> f64 {
+    let n = (b - a).cross(&(c - a)).normalize();
+    let inside = [(a, b), (b, c), (c, a)]
+        .iter()
+        .all(|(u, v)| (*v - *u).cross(&(p - *u)).dot(&n) >= 0.0);
+    if inside {
+        n.dot(&(p - a)).abs()
+    } else {
+        [(a, b), (b, c), (c, a)]
+            .iter()
+            .map(|(u, v)| segment_segment(p, p, u, v))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The exact distance between two disjoint convex polytopes: the closest points lie on a
+/// vertex-face or an edge-edge pair, so the minimum over all of those is the distance.
+fn polytope_distance(
+    a: &pickcell::geometry::ConvexHull,
+    b: &pickcell::geometry::ConvexHull,
+) -> f64 {
+    let edges = |h: &pickcell::geometry::ConvexHull| -> Vec<(Point3<f64>, Point3<f64>)> {
+        h.triangles
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+            .map(|(i, j)| (h.vertices[i as usize], h.vertices[j as usize]))
+            .collect()
+    };
+    let vf = |x: &pickcell::geometry::ConvexHull, y: &pickcell::geometry::ConvexHull| {
+        x.vertices
+            .iter()
+            .flat_map(|p| {
+                y.triangles.iter().map(move |t| {
+                    point_triangle(
+                        p,
+                        &y.vertices[t[0] as usize],
+                        &y.vertices[t[1] as usize],
+                        &y.vertices[t[2] as usize],
+                    )
+                })
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (ea, eb) = (edges(a), edges(b));
+    let ee = ea
+        .iter()
+        .flat_map(|(p0, p1)| {
+            eb.iter()
+                .map(move |(q0, q1)| segment_segment(p0, p1, q0, q1))
+        })
+        .fold(f64::INFINITY, f64::min);
+    vf(a, b).min(vf(b, a)).min(ee)
+}
+
+#[test]
+fn gjk_distance_matches_brute_force_on_long_thin_solids_millimetres_apart() {
+    // Long thin solids a few millimetres apart are where an f32 GJK with absolute tolerances
+    // drops support points and reports distances centimetres too large (the FCL comparison
+    // found such misses on the forearm and the fingers): the world must get them right.
+    use pickcell::cell::collision::distance;
+    use pickcell::cell::shape::pose_from_iso;
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    let identity = pose_from_iso(&Isometry3::identity());
+    let mut worst: f64 = 0.0;
+    for _ in 0..300 {
+        let cloud = |rng: &mut ChaCha8Rng, len: f64| -> Vec<Point3<f64>> {
+            (0..14)
+                .map(|_| {
+                    Point3::new(
+                        rng.random_range(-len..len),
+                        rng.random_range(-0.015..0.015),
+                        rng.random_range(-0.015..0.015),
+                    )
+                })
+                .collect()
+        };
+        let pa = cloud(&mut rng, 0.3);
+        let rot = UnitQuaternion::from_euler_angles(
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-3.0..3.0),
+        );
+        let mut pb: Vec<Point3<f64>> = cloud(&mut rng, 0.2).iter().map(|p| rot * p).collect();
+        let ha = pickcell::geometry::convex_hull(&pa).unwrap();
+        // push b away along a random direction until it is 1-10 mm from a
+        let dir = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        )
+        .normalize();
+        let target = rng.random_range(0.001..0.010);
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            let moved: Vec<Point3<f64>> = pb.iter().map(|p| p + dir * mid).collect();
+            let hb = pickcell::geometry::convex_hull(&moved).unwrap();
+            let disjoint = polytope_distance(&ha, &hb) > 0.0
+                && !moved.iter().any(|p| {
+                    ha.triangles
+                        .iter()
+                        .zip(ha.face_normals())
+                        .all(|(t, n)| n.dot(&(p - ha.vertices[t[0] as usize])) < 0.0)
+                });
+            if disjoint && polytope_distance(&ha, &hb) >= target {
+                hi = mid
+            } else {
+                lo = mid
+            }
+        }
+        pb = pb.iter().map(|p| p + dir * hi).collect();
+        let hb = pickcell::geometry::convex_hull(&pb).unwrap();
+        let exact = polytope_distance(&ha, &hb);
+        let (sa, sb) = (
+            ConvexShape::hull(&pa).unwrap(),
+            ConvexShape::hull(&pb).unwrap(),
+        );
+        let gjk = distance(&identity, sa.support_map(), &identity, sb.support_map());
+        worst = worst.max((gjk - exact).abs());
+        assert!((gjk - exact).abs() < 1e-6, "GJK {gjk} m vs exact {exact} m");
+    }
+    println!("worst GJK error {worst:e} m");
 }

@@ -35,8 +35,11 @@ minimum `fcl.distance` over all checked pairs against `pickcell_clearance_m`.
 Timing: configurations per second per set, best of --repeat passes over the set, one process,
 one thread, transforms prepared as `fcl.Transform` objects beforehand (the FK is pickcell's
 side only). Python overhead measured separately: the same loop setting the transforms and
-making no query, and the cheapest FCL call (sphere-sphere `fcl.distance`, an empty manager
-query, a callback round trip) multiplied by the counted calls per configuration.
+making no query, plus the binding cost of each call made (counted per configuration), taken
+from the cheapest FCL calls: sphere-sphere `fcl.distance` (per pair), a query on an empty
+manager (per manager query), a single-leaf manager query minus that (per callback round trip:
+the Python callback, its object wrappers and its `fcl.distance` call), `update()`.
+"FCL minus Python" = total - transforms loop - those call costs.
 
 With --cxx it also compiles a small C++ driver (embedded below) against FCL 0.7.0's headers
 (Debian's libfcl-dev; `FCL_CXX=1 bash benches/peers/fcl_setup.sh` installs them) and links it
@@ -335,6 +338,8 @@ class Counter:
     def __init__(self):
         self.narrow = 0
         self.callbacks = 0
+        self.queries = 0
+        self.updates = 0
 
 
 def make_pairs_check(world, margin, solver, counter=None):
@@ -390,19 +395,40 @@ def make_broadphase_check(world, margin, solver, counter=None):
                 return True, 0.0
             return False, margin
 
-    def check():
-        data.done = False
-        for obj, m in oq:
-            m.distance(obj, data, callback)
-            if data.done:
-                return True
-        for m in moving:
-            m.update()
-        for obj, m in bq:
-            m.distance(obj, data, callback)
-            if data.done:
-                return True
-        return False
+    if counter is None:
+
+        def check():
+            data.done = False
+            for obj, m in oq:
+                m.distance(obj, data, callback)
+                if data.done:
+                    return True
+            for m in moving:
+                m.update()
+            for obj, m in bq:
+                m.distance(obj, data, callback)
+                if data.done:
+                    return True
+            return False
+
+    else:
+
+        def check():
+            data.done = False
+            for obj, m in oq:
+                counter.queries += 1
+                m.distance(obj, data, callback)
+                if data.done:
+                    return True
+            for m in moving:
+                counter.updates += 1
+                m.update()
+            for obj, m in bq:
+                counter.queries += 1
+                m.distance(obj, data, callback)
+                if data.done:
+                    return True
+            return False
 
     return check
 
@@ -609,23 +635,23 @@ def best_of(fn, repeat):
 
 
 def cheapest_calls(repeat, number=20000):
-    """Seconds per call of the cheapest FCL calls through the binding."""
+    """Seconds per call of the cheapest FCL calls through the binding: what a call costs in
+    Python beyond FCL's own work (sphere-sphere distance is a few tens of ns in C++)."""
     s1 = fcl.CollisionObject(fcl.Sphere(0.01), fcl.Transform(np.eye(3), np.zeros(3)))
     s2 = fcl.CollisionObject(fcl.Sphere(0.01), fcl.Transform(np.eye(3), np.array([1.0, 0, 0])))
-    s3 = fcl.CollisionObject(fcl.Sphere(0.01), fcl.Transform(np.eye(3), np.array([0.05, 0, 0])))
     req = fcl.DistanceRequest()
     res = fcl.DistanceResult(-math.inf)
-    far = fcl.DynamicAABBTreeCollisionManager()
-    far.registerObjects([s2])
-    far.setup()
-    near = fcl.DynamicAABBTreeCollisionManager()
-    near.registerObjects([s3])
-    near.setup()
+    empty = fcl.DynamicAABBTreeCollisionManager()
+    empty.registerObjects([])
+    empty.setup()
+    one = fcl.DynamicAABBTreeCollisionManager()
+    one.registerObjects([s2])  # a single leaf: FCL always calls the callback on it
+    one.setup()
     data = fcl.DistanceData(req, res)
-    margin = 1.0
+    margin = 0.004
 
-    def callback(o1, o2, data):
-        if fcl.distance(o1, o2, req, res) < 0.0:
+    def callback(o1, o2, data):  # the same shape as the timed callback
+        if fcl.distance(o1, o2, req, res) < margin:
             data.done = True
             return True, 0.0
         return False, margin
@@ -634,17 +660,17 @@ def cheapest_calls(repeat, number=20000):
         for _ in range(number):
             fcl.distance(s1, s2, req, res)
 
-    def call_manager_far():
+    def call_empty_query():
         for _ in range(number):
-            far.distance(s1, data, callback)
+            empty.distance(s1, data, callback)
 
-    def call_manager_near():
+    def call_one_callback():
         for _ in range(number):
-            near.distance(s1, data, callback)
+            one.distance(s1, data, callback)
 
     def call_update():
         for _ in range(number):
-            far.update()
+            one.update()
 
     def call_loop():
         for _ in range(number):
@@ -653,13 +679,13 @@ def cheapest_calls(repeat, number=20000):
     out = {}
     for name, fn in [
         ("distance_sphere_sphere", call_distance),
-        ("manager_query_no_callback", call_manager_far),
-        ("manager_query_one_callback", call_manager_near),
+        ("manager_query_empty", call_empty_query),
+        ("manager_query_one_callback", call_one_callback),
         ("manager_update", call_update),
         ("empty_loop", call_loop),
     ]:
         out[name] = best_of(fn, repeat)[0] / number
-    out["callback_round_trip"] = out["manager_query_one_callback"] - out["manager_query_no_callback"]
+    out["callback_round_trip"] = out["manager_query_one_callback"] - out["manager_query_empty"]
     return out
 
 
@@ -692,13 +718,11 @@ def time_set(world, tfs, margin, solver, mode, repeat, per_call):
     if mode == "pairs":
         call_overhead = narrow_per_config * (per_call["distance_sphere_sphere"] - per_call["empty_loop"])
     else:
-        # upper bound on manager calls: every query of a configuration (early exits make fewer)
-        q = len(world.obstacle_queries) + len(world.body_queries)
         call_overhead = (
-            counter.callbacks / n * per_call["callback_round_trip"]
-            + q * per_call["manager_query_no_callback"]
-            + len(world.moving_managers) * per_call["manager_update"]
-        )
+            counter.callbacks * per_call["callback_round_trip"]
+            + counter.queries * (per_call["manager_query_empty"] - per_call["empty_loop"])
+            + counter.updates * per_call["manager_update"]
+        ) / n
     per_config = best / n
     transforms_per_config = t_tf / n
     fcl_only = per_config - transforms_per_config - call_overhead
@@ -714,6 +738,7 @@ def time_set(world, tfs, margin, solver, mode, repeat, per_call):
         "fcl_minus_python_configs_per_s": round(1.0 / fcl_only, 1) if fcl_only > 0 else None,
         "narrowphase_calls_per_config": round(narrow_per_config, 2),
         "callbacks_per_config": round(counter.callbacks / n, 2) if mode == "broadphase" else None,
+        "manager_queries_per_config": round(counter.queries / n, 2) if mode == "broadphase" else None,
     }
 
 

@@ -11,13 +11,13 @@
 
 use std::sync::atomic::{AtomicU32, Ordering};
 
-use parry3d::glamx::Vec3;
-use parry3d::shape::SupportMap;
+use parry3d_f64::glamx::DVec3;
+use parry3d_f64::shape::SupportMap;
 
 /// Vertices and their neighbours on the hull, in the shape's frame.
 #[derive(Debug)]
 pub struct HullSupport {
-    points: Vec<Vec3>,
+    points: Vec<DVec3>,
     /// Neighbours of vertex `i`: `neighbours[offsets[i]..offsets[i + 1]]`.
     offsets: Vec<u32>,
     neighbours: Vec<u32>,
@@ -38,7 +38,7 @@ impl Clone for HullSupport {
 impl HullSupport {
     /// From the vertices and outward triangles of a convex hull (every vertex on a triangle).
     /// `None` when there are no vertices or an index is out of range.
-    pub fn new(points: Vec<Vec3>, triangles: &[[u32; 3]]) -> Option<HullSupport> {
+    pub fn new(points: Vec<DVec3>, triangles: &[[u32; 3]]) -> Option<HullSupport> {
         let n = points.len();
         if n == 0 || triangles.iter().flatten().any(|&i| i as usize >= n) {
             return None;
@@ -69,12 +69,12 @@ impl HullSupport {
     }
 
     /// The hull's vertices.
-    pub fn points(&self) -> &[Vec3] {
+    pub fn points(&self) -> &[DVec3] {
         &self.points
     }
 
     /// The index of the vertex farthest along `dir`, walking uphill from `start`.
-    pub fn support_index(&self, dir: Vec3, start: u32) -> u32 {
+    pub fn support_index(&self, dir: DVec3, start: u32) -> u32 {
         let mut at = start.min(self.points.len() as u32 - 1);
         let mut best = self.points[at as usize].dot(dir);
         // Each step strictly increases the dot product, so the walk ends; the bound only
@@ -102,7 +102,7 @@ impl HullSupport {
 }
 
 impl SupportMap for HullSupport {
-    fn local_support_point(&self, dir: Vec3) -> Vec3 {
+    fn local_support_point(&self, dir: DVec3) -> DVec3 {
         let at = self.support_index(dir, self.hint.load(Ordering::Relaxed));
         self.hint.store(at, Ordering::Relaxed);
         self.points[at as usize]
@@ -118,10 +118,10 @@ mod tests {
         // a finely tessellated sphere-ish hull: 24 x 12 points
         let mut points = Vec::new();
         for i in 0..12 {
-            let lat = std::f32::consts::PI * ((i as f32 + 0.5) / 12.0 - 0.5);
+            let lat = std::f64::consts::PI * ((i as f64 + 0.5) / 12.0 - 0.5);
             for k in 0..24 {
-                let lon = std::f32::consts::TAU * k as f32 / 24.0;
-                points.push(Vec3::new(
+                let lon = std::f64::consts::TAU * k as f64 / 24.0;
+                points.push(DVec3::new(
                     lat.cos() * lon.cos(),
                     lat.cos() * lon.sin() * 0.7,
                     lat.sin() * 0.4,
@@ -130,24 +130,24 @@ mod tests {
         }
         let p64: Vec<nalgebra::Point3<f64>> = points
             .iter()
-            .map(|p| nalgebra::Point3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z)))
+            .map(|p| nalgebra::Point3::new(p.x, p.y, p.z))
             .collect();
         let hull = crate::geometry::convex_hull(&p64).unwrap();
-        let pts: Vec<Vec3> = hull
+        let pts: Vec<DVec3> = hull
             .vertices
             .iter()
-            .map(|p| Vec3::new(p.x as f32, p.y as f32, p.z as f32))
+            .map(|p| DVec3::new(p.x, p.y, p.z))
             .collect();
         let shape = HullSupport::new(pts.clone(), &hull.triangles).unwrap();
         for i in 0..2000 {
-            let a = i as f32 * 0.618;
-            let b = i as f32 * 0.377;
-            let dir = Vec3::new(a.cos() * b.sin(), a.sin() * b.sin(), b.cos());
+            let a = i as f64 * 0.618;
+            let b = i as f64 * 0.377;
+            let dir = DVec3::new(a.cos() * b.sin(), a.sin() * b.sin(), b.cos());
             let got = shape.local_support_point(dir).dot(dir);
             let best = pts
                 .iter()
                 .map(|p| p.dot(dir))
-                .fold(f32::NEG_INFINITY, f32::max);
+                .fold(f64::NEG_INFINITY, f64::max);
             assert!(
                 (got - best).abs() < 1e-6,
                 "direction {dir:?}: {got} vs {best}"

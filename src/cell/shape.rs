@@ -1,13 +1,13 @@
 //! Convex collision shapes and the conversion from nalgebra (f64, kinematics) to parry3d's glam
-//! types (f32, collision). The conversion happens here and only here.
+//! types (f64, collision). The conversion happens here and only here.
 //!
-//! f32 is ample for collision in a cell of a few metres: its resolution there is below 1 um,
+//! f64 is ample for collision in a cell of a few metres: its resolution there is below 1 um,
 //! three orders of magnitude under the 4 mm safety distance.
 
 use nalgebra::{Isometry3, Point3};
-use parry3d::glamx::{Mat3, Quat, Vec3};
-use parry3d::math::Pose;
-use parry3d::shape::{Cuboid, SupportMap};
+use parry3d_f64::glamx::{DMat3, DQuat, DVec3};
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::{Cuboid, SupportMap};
 
 use super::hull_support::HullSupport;
 
@@ -21,10 +21,10 @@ pub enum ConvexShape {
 impl ConvexShape {
     /// A box with the given full size in metres, centred at its frame's origin.
     pub fn cuboid(size_m: [f64; 3]) -> ConvexShape {
-        ConvexShape::Cuboid(Cuboid::new(Vec3::new(
-            size_m[0] as f32 / 2.0,
-            size_m[1] as f32 / 2.0,
-            size_m[2] as f32 / 2.0,
+        ConvexShape::Cuboid(Cuboid::new(DVec3::new(
+            size_m[0] / 2.0,
+            size_m[1] / 2.0,
+            size_m[2] / 2.0,
         )))
     }
 
@@ -34,7 +34,7 @@ impl ConvexShape {
     /// searched by hill climbing ([`HullSupport`]).
     pub fn hull(points: &[Point3<f64>]) -> Option<ConvexShape> {
         let hull = crate::geometry::convex_hull(points).ok()?;
-        let pts: Vec<Vec3> = hull.vertices.iter().map(vec_from_point).collect();
+        let pts: Vec<DVec3> = hull.vertices.iter().map(vec_from_point).collect();
         HullSupport::new(pts, &hull.triangles).map(ConvexShape::Hull)
     }
 
@@ -50,12 +50,12 @@ impl ConvexShape {
     pub fn local_box(&self) -> LocalBox {
         match self {
             ConvexShape::Cuboid(c) => LocalBox {
-                centre: Vec3::ZERO,
+                centre: DVec3::ZERO,
                 half: c.half_extents,
             },
             ConvexShape::Hull(h) => {
-                let mut lo = Vec3::splat(f32::INFINITY);
-                let mut hi = Vec3::splat(f32::NEG_INFINITY);
+                let mut lo = DVec3::splat(f64::INFINITY);
+                let mut hi = DVec3::splat(f64::NEG_INFINITY);
                 for p in h.points() {
                     lo = lo.min(*p);
                     hi = hi.max(*p);
@@ -69,21 +69,21 @@ impl ConvexShape {
     }
 
     /// The largest distance of any point of the shape from its frame's origin, metres.
-    pub fn radius_about_origin(&self) -> f32 {
+    pub fn radius_about_origin(&self) -> f64 {
         match self {
             ConvexShape::Cuboid(c) => c.half_extents.length(),
-            ConvexShape::Hull(h) => h.points().iter().map(|p| p.length()).fold(0.0, f32::max),
+            ConvexShape::Hull(h) => h.points().iter().map(|p| p.length()).fold(0.0, f64::max),
         }
     }
 
     /// Vertices of the shape in its own frame (the eight corners for a box).
-    pub fn vertices(&self) -> Vec<Vec3> {
+    pub fn vertices(&self) -> Vec<DVec3> {
         match self {
             ConvexShape::Cuboid(c) => {
                 let h = c.half_extents;
                 (0..8)
                     .map(|i| {
-                        Vec3::new(
+                        DVec3::new(
                             if i & 1 == 0 { -h.x } else { h.x },
                             if i & 2 == 0 { -h.y } else { h.y },
                             if i & 4 == 0 { -h.z } else { h.z },
@@ -99,23 +99,23 @@ impl ConvexShape {
 /// An oriented bounding box in a shape's frame: centre and half extents.
 #[derive(Debug, Clone, Copy)]
 pub struct LocalBox {
-    pub centre: Vec3,
-    pub half: Vec3,
+    pub centre: DVec3,
+    pub half: DVec3,
 }
 
 /// An axis-aligned box in the cell frame.
 #[derive(Debug, Clone, Copy)]
 pub struct Aabb {
-    pub min: Vec3,
-    pub max: Vec3,
+    pub min: DVec3,
+    pub max: DVec3,
 }
 
 impl Aabb {
     /// The world AABB of `local` seen through `pose`.
     pub fn of_box(pose: &Pose, local: &LocalBox) -> Aabb {
         let centre = pose.transform_point(local.centre);
-        let m = Mat3::from_quat(pose.rotation);
-        let half = Vec3::new(
+        let m = DMat3::from_quat(pose.rotation);
+        let half = DVec3::new(
             m.row(0).abs().dot(local.half),
             m.row(1).abs().dot(local.half),
             m.row(2).abs().dot(local.half),
@@ -129,7 +129,7 @@ impl Aabb {
     /// The world AABB of an oriented box.
     pub fn of_obb(obb: &Obb) -> Aabb {
         let m = obb.axes;
-        let half = Vec3::new(
+        let half = DVec3::new(
             m.row(0).abs().dot(obb.half),
             m.row(1).abs().dot(obb.half),
             m.row(2).abs().dot(obb.half),
@@ -142,10 +142,10 @@ impl Aabb {
 
     /// A lower bound on the distance between anything inside `self` and anything inside
     /// `other` (0 when they overlap).
-    pub fn distance(&self, other: &Aabb) -> f32 {
+    pub fn distance(&self, other: &Aabb) -> f64 {
         let gap = (other.min - self.max)
             .max(self.min - other.max)
-            .max(Vec3::ZERO);
+            .max(DVec3::ZERO);
         gap.length()
     }
 }
@@ -153,9 +153,9 @@ impl Aabb {
 /// An oriented box in the cell frame: centre, axes (the matrix columns) and half extents.
 #[derive(Debug, Clone, Copy)]
 pub struct Obb {
-    pub centre: Vec3,
-    pub axes: Mat3,
-    pub half: Vec3,
+    pub centre: DVec3,
+    pub axes: DMat3,
+    pub half: DVec3,
 }
 
 impl Obb {
@@ -163,12 +163,12 @@ impl Obb {
     pub fn of_box(pose: &Pose, local: &LocalBox) -> Obb {
         Obb {
             centre: pose.transform_point(local.centre),
-            axes: Mat3::from_quat(pose.rotation),
+            axes: DMat3::from_quat(pose.rotation),
             half: local.half,
         }
     }
 
-    fn radius_along(&self, axis: Vec3) -> f32 {
+    fn radius_along(&self, axis: DVec3) -> f64 {
         self.half.x * axis.dot(self.axes.x_axis).abs()
             + self.half.y * axis.dot(self.axes.y_axis).abs()
             + self.half.z * axis.dot(self.axes.z_axis).abs()
@@ -177,24 +177,24 @@ impl Obb {
     /// A lower bound on the distance between the two boxes: the largest gap between their
     /// projections on the 15 separating-axis candidates (0 when every projection overlaps).
     /// The gap along any unit direction never exceeds the Euclidean distance.
-    pub fn separation(&self, other: &Obb) -> f32 {
-        self.gaps(other, f32::INFINITY)
+    pub fn separation(&self, other: &Obb) -> f64 {
+        self.gaps(other, f64::INFINITY)
     }
 
     /// Whether the boxes are farther apart than `margin` along some separating axis (a proof
     /// that they are farther than `margin` apart); stops at the first such axis.
-    pub fn separated_by(&self, other: &Obb, margin: f32) -> bool {
+    pub fn separated_by(&self, other: &Obb, margin: f64) -> bool {
         self.gaps(other, margin) > margin
     }
 
     /// The largest projection gap, or the first one above `stop`.
-    fn gaps(&self, other: &Obb, stop: f32) -> f32 {
+    fn gaps(&self, other: &Obb, stop: f64) -> f64 {
         let d = other.centre - self.centre;
         let gap =
-            |axis: Vec3| d.dot(axis).abs() - self.radius_along(axis) - other.radius_along(axis);
+            |axis: DVec3| d.dot(axis).abs() - self.radius_along(axis) - other.radius_along(axis);
         let a = [self.axes.x_axis, self.axes.y_axis, self.axes.z_axis];
         let b = [other.axes.x_axis, other.axes.y_axis, other.axes.z_axis];
-        let mut best = 0.0f32;
+        let mut best = 0.0f64;
         // face normals first: they separate most pairs, and need no normalisation
         for axis in a.iter().chain(b.iter()) {
             best = best.max(gap(*axis));
@@ -216,17 +216,17 @@ impl Obb {
     }
 }
 
-/// parry's pose of a nalgebra isometry (rounded to f32).
+/// parry's pose of a nalgebra isometry (rounded to f64).
 pub fn pose_from_iso(iso: &Isometry3<f64>) -> Pose {
     let q = iso.rotation.quaternion().coords;
     let t = iso.translation.vector;
     Pose::from_parts(
-        Vec3::new(t.x as f32, t.y as f32, t.z as f32),
-        Quat::from_xyzw(q.x as f32, q.y as f32, q.z as f32, q.w as f32).normalize(),
+        DVec3::new(t.x, t.y, t.z),
+        DQuat::from_xyzw(q.x, q.y, q.z, q.w).normalize(),
     )
 }
 
-/// parry's point of a nalgebra point (rounded to f32).
-pub fn vec_from_point(p: &Point3<f64>) -> Vec3 {
-    Vec3::new(p.x as f32, p.y as f32, p.z as f32)
+/// parry's point of a nalgebra point (rounded to f64).
+pub fn vec_from_point(p: &Point3<f64>) -> DVec3 {
+    DVec3::new(p.x, p.y, p.z)
 }

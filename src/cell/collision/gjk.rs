@@ -1,16 +1,16 @@
 //! GJK on two convex solids: "closer than a margin?" and "how far apart?".
 
-use parry3d::glamx::Vec3;
-use parry3d::math::Pose;
-use parry3d::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
-use parry3d::shape::SupportMap;
+use parry3d_f64::glamx::DVec3;
+use parry3d_f64::math::Pose;
+use parry3d_f64::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
+use parry3d_f64::shape::SupportMap;
 
 /// Distances are searched up to this far, metres (farther counts as this).
-const FAR_M: f32 = 1.0e3;
+const FAR_M: f64 = 1.0e3;
 
 fn start(pos12: &Pose, g1: &dyn SupportMap, g2: &dyn SupportMap) -> VoronoiSimplex {
     let mut simplex = VoronoiSimplex::new();
-    let dir = (-pos12.translation).try_normalize().unwrap_or(Vec3::X);
+    let dir = (-pos12.translation).try_normalize().unwrap_or(DVec3::X);
     simplex.reset(CsoPoint::from_shapes(pos12, g1, g2, dir));
     simplex
 }
@@ -25,7 +25,7 @@ pub fn within(
     g1: &dyn SupportMap,
     pos2: &Pose,
     g2: &dyn SupportMap,
-    margin: f32,
+    margin: f64,
 ) -> bool {
     let pos12 = pos1.inverse() * *pos2;
     let mut simplex = start(&pos12, g1, g2);
@@ -39,7 +39,7 @@ pub fn within(
 }
 
 /// The distance between two convex solids (0 when they touch or overlap).
-pub fn distance(pos1: &Pose, g1: &dyn SupportMap, pos2: &Pose, g2: &dyn SupportMap) -> f32 {
+pub fn distance(pos1: &Pose, g1: &dyn SupportMap, pos2: &Pose, g2: &dyn SupportMap) -> f64 {
     let pos12 = pos1.inverse() * *pos2;
     let mut simplex = start(&pos12, g1, g2);
     match gjk::closest_points(&pos12, g1, g2, FAR_M, true, &mut simplex) {

@@ -14,7 +14,7 @@ mod query;
 use std::sync::Arc;
 
 use nalgebra::Isometry3;
-use parry3d::math::Pose;
+use parry3d_f64::math::Pose;
 
 use super::CellError;
 use super::shape::{Aabb, ConvexShape, LocalBox, Obb, pose_from_iso};
@@ -41,7 +41,7 @@ pub struct Body {
     pub local_box: LocalBox,
     /// Per joint, a bound on how far any point of the body moves per radian of that joint,
     /// metres/rad (0 for joints after the body's link).
-    pub reach_m_per_rad: [f32; 6],
+    pub reach_m_per_rad: [f64; 6],
 }
 
 /// A solid that does not move with the robot.
@@ -269,12 +269,12 @@ impl CollisionWorld {
         chain: &SerialChain,
         joint_links: &[usize; 6],
         link: usize,
-        radius_m: f32,
-    ) -> [f32; 6] {
+        radius_m: f64,
+    ) -> [f64; 6] {
         let mut frames = [Isometry3::identity(); MAX_LINKS];
         let n = chain.link_names().len().min(MAX_LINKS);
         chain.fk_links(&[0.0; 6], &mut frames[..n]);
-        let mut reach = [0.0f32; 6];
+        let mut reach = [0.0f64; 6];
         for (j, &jl) in joint_links.iter().enumerate() {
             if jl > link {
                 continue;
@@ -282,7 +282,7 @@ impl CollisionWorld {
             let lever: f64 = (jl..link)
                 .map(|k| (frames[k + 1].translation.vector - frames[k].translation.vector).norm())
                 .sum();
-            reach[j] = lever as f32 + radius_m;
+            reach[j] = lever + radius_m;
         }
         reach
     }

@@ -12,10 +12,10 @@ use crate::kinematics::JointVector;
 
 /// Below this advance per step a motion check would crawl: it gives up and reports the motion
 /// as not provably free.
-const MIN_ADVANCE_M: f32 = 1.0e-4;
+const MIN_ADVANCE_M: f64 = 1.0e-4;
 /// Fraction of a motion below which the exact distance is computed rather than stepping on a
 /// bounding-box bound (the exact distance is larger, so it allows a longer step).
-const CHEAP_STEP: f32 = 0.02;
+const CHEAP_STEP: f64 = 0.02;
 /// Evaluations of the robot pose allowed in one motion check before it gives up.
 const MAX_MOTION_EVALUATIONS: u32 = 200_000;
 
@@ -33,25 +33,22 @@ impl CollisionWorld {
                 evaluations: 0,
             };
         }
-        let margin = margin_m as f32;
+        let margin = margin_m;
         let keep = margin * 0.5;
         let sweep = self.pair_sweeps(q0, q1);
         let bodies_of: Vec<u32> = (0..sweep.len()).map(|p| self.pair_body_mask(p)).collect();
-        let mut due = vec![0.0f32; sweep.len()];
-        let mut t = 0.0f32;
+        let mut due = vec![0.0f64; sweep.len()];
+        let mut t = 0.0f64;
         // Pairs due before `horizon` are examined together with the one due now: examining
         // early is always safe and saves evaluating the arm at many close times.
-        let mut horizon = 0.0f32;
+        let mut horizon = 0.0f64;
         let mut evaluations = 0u32;
         loop {
             evaluations += 1;
             if evaluations > MAX_MOTION_EVALUATIONS {
-                return MotionCheck::Undecided {
-                    t: f64::from(t),
-                    evaluations,
-                };
+                return MotionCheck::Undecided { t, evaluations };
             }
-            let q: JointVector = std::array::from_fn(|j| q0[j] + (q1[j] - q0[j]) * f64::from(t));
+            let q: JointVector = std::array::from_fn(|j| q0[j] + (q1[j] - q0[j]) * t);
             let needed = due
                 .iter()
                 .zip(&bodies_of)
@@ -68,23 +65,20 @@ impl CollisionWorld {
                 let d = if cheap { bound } else { pair.distance() };
                 if d < margin {
                     return MotionCheck::Collides {
-                        t: f64::from(t),
+                        t,
                         pair: pair.names(),
                         evaluations,
                     };
                 }
                 *next = if sweep[p] <= 0.0 {
-                    f32::INFINITY
+                    f64::INFINITY
                 } else if d - keep < MIN_ADVANCE_M {
-                    return MotionCheck::Undecided {
-                        t: f64::from(t),
-                        evaluations,
-                    };
+                    return MotionCheck::Undecided { t, evaluations };
                 } else {
                     t + (d - keep) / sweep[p]
                 };
             }
-            let next_t = due.iter().copied().fold(f32::INFINITY, f32::min);
+            let next_t = due.iter().copied().fold(f64::INFINITY, f64::min);
             if next_t > 1.0 {
                 return MotionCheck::Free { evaluations };
             }
@@ -94,11 +88,11 @@ impl CollisionWorld {
     }
 
     /// Per checked pair, a bound on how much its distance can change over the motion.
-    fn pair_sweeps(&self, q0: &JointVector, q1: &JointVector) -> Vec<f32> {
-        let dq: [f32; 6] = std::array::from_fn(|j| (q1[j] - q0[j]).abs() as f32);
-        let body_sweep = |b: &Body| -> f32 { (0..6).map(|j| b.reach_m_per_rad[j] * dq[j]).sum() };
+    fn pair_sweeps(&self, q0: &JointVector, q1: &JointVector) -> Vec<f64> {
+        let dq: [f64; 6] = std::array::from_fn(|j| (q1[j] - q0[j]).abs());
+        let body_sweep = |b: &Body| -> f64 { (0..6).map(|j| b.reach_m_per_rad[j] * dq[j]).sum() };
         // b's points as seen from a's link move only through the joints between them.
-        let relative_sweep = |a: &Body, b: &Body| -> f32 {
+        let relative_sweep = |a: &Body, b: &Body| -> f64 {
             (0..6)
                 .filter(|&j| self.joint_links[j] > a.link && self.joint_links[j] <= b.link)
                 .map(|j| b.reach_m_per_rad[j] * dq[j])

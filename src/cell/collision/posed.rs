@@ -2,9 +2,9 @@
 //! numbered body-obstacle first, then body-body, so every query walks one list.
 
 use nalgebra::Isometry3;
-use parry3d::glamx::{Mat3, Vec3};
-use parry3d::math::Pose;
-use parry3d::shape::SupportMap;
+use parry3d_f64::glamx::{DMat3, DVec3};
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::SupportMap;
 
 use super::{CollisionPair, CollisionWorld, MAX_BODIES, MAX_LINKS};
 use crate::cell::shape::{Aabb, Obb, pose_from_iso};
@@ -34,7 +34,7 @@ pub(super) struct PairView<'a> {
 impl PairView<'_> {
     /// A cheap lower bound on their distance: the gap of their axis-aligned boxes or, when
     /// those overlap, of their oriented boxes (separating axes), metres.
-    pub fn lower_bound(&self) -> f32 {
+    pub fn lower_bound(&self) -> f64 {
         let d = self.aabb_a.distance(self.aabb_b);
         if d > 0.0 {
             d
@@ -43,11 +43,11 @@ impl PairView<'_> {
         }
     }
 
-    pub fn within(&self, margin: f32) -> bool {
+    pub fn within(&self, margin: f64) -> bool {
         super::within(self.pose_a, self.shape_a, self.pose_b, self.shape_b, margin)
     }
 
-    pub fn distance(&self) -> f32 {
+    pub fn distance(&self) -> f64 {
         super::distance(self.pose_a, self.shape_a, self.pose_b, self.shape_b)
     }
 
@@ -83,13 +83,13 @@ impl CollisionWorld {
         self.chain.fk_links(q, &mut frames[..n]);
         let mut link_pose: [Option<Pose>; MAX_LINKS] = [None; MAX_LINKS];
         let empty_box = Aabb {
-            min: Vec3::ZERO,
-            max: Vec3::ZERO,
+            min: DVec3::ZERO,
+            max: DVec3::ZERO,
         };
         let empty_obb = Obb {
-            centre: Vec3::ZERO,
-            axes: Mat3::IDENTITY,
-            half: Vec3::ZERO,
+            centre: DVec3::ZERO,
+            axes: DMat3::IDENTITY,
+            half: DVec3::ZERO,
         };
         let mut posed = Posed {
             poses: [Pose::IDENTITY; MAX_BODIES],
@@ -115,7 +115,7 @@ impl CollisionWorld {
 
     /// Whether the bounding boxes of pair number `p` already prove it farther apart than
     /// `margin` (cheaper than building its [`PairView`]).
-    pub(super) fn pair_separated_by(&self, posed: &Posed, p: usize, margin: f32) -> bool {
+    pub(super) fn pair_separated_by(&self, posed: &Posed, p: usize, margin: f64) -> bool {
         let n_bo = self.pairs.body_obstacle.len();
         let (aabb_a, obb_a, aabb_b, obb_b) = if p < n_bo {
             let (b, o) = self.pairs.body_obstacle[p];

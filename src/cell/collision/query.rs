@@ -16,7 +16,7 @@ impl CollisionWorld {
                 b: "invalid joint values".into(),
             });
         }
-        let margin = margin_m as f32;
+        let margin = margin_m;
         let posed = self.pose_bodies(q);
         (0..self.pair_total())
             .filter(|&p| !self.pair_separated_by(&posed, p, margin))
@@ -33,7 +33,7 @@ impl CollisionWorld {
     /// The (body, body) pairs, by index into [`Self::bodies`], closer than `margin_m` at `q`
     /// (used to find structurally adjacent solids).
     pub fn close_body_pairs(&self, q: &JointVector, margin_m: f64) -> Vec<(usize, usize)> {
-        let margin = margin_m as f32;
+        let margin = margin_m;
         let posed = self.pose_bodies(q);
         let n_bo = self.pairs.body_obstacle.len();
         self.pairs
@@ -57,10 +57,10 @@ impl CollisionWorld {
         };
         for p in 0..self.pair_total() {
             let pair = self.pair_view(&posed, p);
-            if f64::from(pair.lower_bound()) >= best.distance_m {
+            if (pair.lower_bound()) >= best.distance_m {
                 continue;
             }
-            let d = f64::from(pair.distance());
+            let d = pair.distance();
             if d < best.distance_m {
                 best = Clearance {
                     distance_m: d,
@@ -78,7 +78,7 @@ impl CollisionWorld {
         t_base_tool: &Isometry3<f64>,
         margin_m: f64,
     ) -> Option<CollisionPair> {
-        let margin = margin_m as f32;
+        let margin = margin_m;
         let pose = pose_from_iso(t_base_tool);
         for body in self.bodies.iter().filter(|b| b.link == self.tool_link) {
             let aabb = Aabb::of_box(&pose, &body.local_box);
