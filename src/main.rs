@@ -31,6 +31,19 @@ enum Command {
     },
     /// Print the embedded default cell file, a starting point for a cell of your own.
     DefaultConfig,
+    /// The stable resting poses of a part mesh on a horizontal table (paper 5.1), most likely
+    /// first: probability, stability margin, CoG height, resting face.
+    StablePoses {
+        /// STL or OBJ mesh of the part (a closed solid).
+        mesh: PathBuf,
+        /// Factor from mesh units to metres (0.001 for a mesh in millimetres).
+        #[arg(long, default_value_t = 1.0)]
+        scale: f64,
+        /// Print JSON: for each pose its 4x4 `T_table_part` (row-major, metres), probability,
+        /// margin and resting normal.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -44,10 +57,26 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes, each cause shown only when the message before it does not
+/// already say it (most of our errors spell out their cause).
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !out.contains(&text) {
+            if !out.is_empty() {
+                out.push_str(": ");
+            }
+            out.push_str(&text);
+        }
+    }
+    out
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -57,7 +86,73 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             print!("{}", EmbeddedResources::default_cell_text());
             Ok(ExitCode::SUCCESS)
         }
+        Command::StablePoses { mesh, scale, json } => stable_poses(&mesh, scale, json),
     }
+}
+
+fn stable_poses(path: &std::path::Path, scale: f64, json: bool) -> anyhow::Result<ExitCode> {
+    use pickcell::geometry::{StablePoseParams, load_mesh, mass_properties, stable_poses};
+    let mesh = load_mesh(path, scale)?;
+    let (lo, hi) = mesh.aabb();
+    let size_m = (hi - lo).norm();
+    if size_m > 1.0 {
+        eprintln!(
+            "warning: the part is {size_m:.1} m across; is the mesh in millimetres (--scale 0.001)?"
+        );
+    }
+    let mass = mass_properties(&mesh, 1000.0)
+        .with_context(|| format!("{}: mass properties", path.display()))?;
+    let cog = mass.centre_of_gravity;
+    let poses = stable_poses(&mesh, &cog, &StablePoseParams::default())
+        .with_context(|| format!("{}: stable poses", path.display()))?;
+    if json {
+        let rows: Vec<serde_json::Value> = poses
+            .iter()
+            .map(|p| {
+                let m = p.t_table_part.to_homogeneous();
+                serde_json::json!({
+                    "T_table_part": (0..4).map(|i| (0..4).map(|j| m[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+                    "probability": p.probability,
+                    "margin_m": p.margin_m,
+                    "cog_height_m": p.cog_height_m,
+                    "down_normal_part": [p.down_normal_part.x, p.down_normal_part.y, p.down_normal_part.z],
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "mesh": path.display().to_string(),
+            "scale_to_m": scale,
+            "centre_of_gravity_m": [cog.x, cog.y, cog.z],
+            "poses": rows,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        println!(
+            "{}: {} stable poses (centre of gravity at ({:.3}, {:.3}, {:.3}) mm)",
+            path.display(),
+            poses.len(),
+            cog.x * 1e3,
+            cog.y * 1e3,
+            cog.z * 1e3
+        );
+        println!(
+            "{:>3} {:>11} {:>10} {:>13}  resting face normal (part frame)",
+            "#", "probability", "margin mm", "CoG height mm"
+        );
+        for (i, p) in poses.iter().enumerate() {
+            let n = p.down_normal_part;
+            println!(
+                "{i:>3} {:>11.4} {:>10.3} {:>13.3}  ({:.3}, {:.3}, {:.3})",
+                p.probability,
+                p.margin_m * 1e3,
+                p.cog_height_m * 1e3,
+                n.x,
+                n.y,
+                n.z
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn load(file: Option<PathBuf>) -> Result<Cell, CellError> {

@@ -207,6 +207,28 @@ pub enum GeometryError {
         /// What check failed.
         reason: String,
     },
+
+    /// The centre of gravity given to [`super::stable_poses`] is NaN or infinite.
+    #[error("centre of gravity has a non-finite coordinate")]
+    NonFiniteCog,
+
+    /// The centre of gravity is not strictly inside the convex hull, so no resting pose is
+    /// stable (a wrong unit, density or mesh frame).
+    #[error(
+        "centre of gravity is not strictly inside the convex hull ({distance_m:e} m outside \
+         the nearest face plane): check the mesh units and the CoG's frame"
+    )]
+    CogOutsideHull {
+        /// Signed distance outside the nearest hull face plane (>= 0 means on or outside).
+        distance_m: f64,
+    },
+
+    /// [`super::StablePoseParams`] out of range.
+    #[error("invalid stable-pose parameters: {reason}")]
+    InvalidStableParams {
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 fn line_suffix(line: Option<usize>) -> String {

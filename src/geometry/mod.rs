@@ -28,6 +28,7 @@ mod mass;
 mod mesh;
 mod obj;
 mod quickhull;
+mod stable;
 mod stl;
 mod weld;
 
@@ -35,4 +36,5 @@ pub use error::GeometryError;
 pub use hull::{ConvexHull, HULL_TOLERANCE_REL, convex_hull};
 pub use mass::{MassProperties, mass_properties};
 pub use mesh::{LoadReport, MeshFormat, TriMesh, load_mesh, parse_mesh, parse_mesh_with_report};
+pub use stable::{StablePose, StablePoseParams, stable_poses};
 pub use weld::WELD_TOLERANCE_REL;
