@@ -27,11 +27,19 @@ pub fn body(name: &str, group: &str, link: usize, shape: ConvexShape, robot: &Ro
         link,
         shape.radius_about_origin(),
     );
+    let local_box = shape.local_box();
+    let sphere_radius_m = shape
+        .vertices()
+        .iter()
+        .map(|v| (*v - local_box.centre).length())
+        .fold(0.0, f64::max);
     Body {
         name: name.to_string(),
         group: group.to_string(),
         link,
-        local_box: shape.local_box(),
+        sphere_centre: local_box.centre,
+        sphere_radius_m,
+        local_box,
         shape: Arc::new(shape),
         reach_m_per_rad: reach,
     }

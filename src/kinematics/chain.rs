@@ -2,7 +2,7 @@
 
 use std::collections::{HashMap, HashSet};
 
-use nalgebra::{Isometry3, Unit, Vector3};
+use nalgebra::{Isometry3, Point3, Unit, Vector3};
 use urdf_rs::{Joint, JointType, Robot};
 
 use super::KinematicsError;
@@ -252,6 +252,28 @@ impl SerialChain {
     /// Every link whose pose [`SerialChain::fk_links`] writes, in output order (see the type docs).
     pub fn link_names(&self) -> &[String] {
         &self.link_names
+    }
+
+    /// The axis of actuated joint `joint` as a line fixed in one chain link: that link's index
+    /// (the joint's child), a point of the axis and its direction, both in that link's frame.
+    /// Collision checks use it to bound how fast a link's points can move.
+    ///
+    /// # Panics
+    /// If `joint >= self.dof()`.
+    pub fn joint_axis_in_child(&self, joint: usize) -> (usize, Point3<f64>, Unit<Vector3<f64>>) {
+        let axis = self.joints[joint].axis;
+        match self.links.iter().position(|s| s.frame == joint + 1) {
+            Some(i) => {
+                let inv = self.links[i].offset.inverse();
+                (
+                    i,
+                    inv * Point3::origin(),
+                    Unit::new_unchecked(inv.rotation * axis.into_inner()),
+                )
+            }
+            // every actuated joint has a child on the path, so this is not reached
+            None => (self.links.len() - 1, Point3::origin(), axis),
+        }
     }
 
     /// Position of `name` in [`SerialChain::link_names`].

@@ -14,6 +14,7 @@ mod query;
 use std::sync::Arc;
 
 use nalgebra::Isometry3;
+use parry3d_f64::glamx::DVec3;
 use parry3d_f64::math::Pose;
 
 use super::CellError;
@@ -40,8 +41,12 @@ pub struct Body {
     pub shape: Arc<ConvexShape>,
     pub local_box: LocalBox,
     /// Per joint, a bound on how far any point of the body moves per radian of that joint,
-    /// metres/rad (0 for joints after the body's link).
+    /// metres/rad (0 for joints after the body's link), whatever the configuration.
     pub reach_m_per_rad: [f64; 6],
+    /// A sphere around the body, in the link's frame: with the joint axes at a configuration
+    /// it gives the lever arms there, far tighter than `reach_m_per_rad`.
+    pub sphere_centre: DVec3,
+    pub sphere_radius_m: f64,
 }
 
 /// A solid that does not move with the robot.
@@ -137,6 +142,8 @@ pub struct CollisionWorld {
     joint_links: [usize; 6],
     /// Chain index of the flange link that carries the tool solids.
     tool_link: usize,
+    /// Each joint's axis as a line in its child link's frame: (link, point, direction).
+    joint_axes: [(usize, DVec3, DVec3); 6],
     bodies: Vec<Body>,
     obstacles: Vec<Obstacle>,
     /// Group pairs never checked (both orders stored).
@@ -156,10 +163,19 @@ impl CollisionWorld {
         allowed: Vec<(String, String)>,
     ) -> Result<CollisionWorld, CellError> {
         check_body_count(bodies.len())?;
+        let joint_axes = std::array::from_fn(|j| {
+            let (link, point, dir) = chain.joint_axis_in_child(j);
+            (
+                link,
+                DVec3::new(point.x, point.y, point.z),
+                DVec3::new(dir.x, dir.y, dir.z),
+            )
+        });
         let mut world = CollisionWorld {
             chain,
             joint_links,
             tool_link,
+            joint_axes,
             bodies,
             obstacles,
             allowed,

@@ -15,6 +15,8 @@ pub(super) struct Posed {
     pub poses: [Pose; MAX_BODIES],
     pub boxes: [Aabb; MAX_BODIES],
     pub obbs: [Obb; MAX_BODIES],
+    /// Each joint's axis in the cell frame: a point on it and its unit direction.
+    pub axes: [(DVec3, DVec3); 6],
 }
 
 /// The two solids of one checked pair at one configuration.
@@ -95,6 +97,11 @@ impl CollisionWorld {
             poses: [Pose::IDENTITY; MAX_BODIES],
             boxes: [empty_box; MAX_BODIES],
             obbs: [empty_obb; MAX_BODIES],
+            axes: std::array::from_fn(|j| {
+                let (link, point, dir) = self.joint_axes[j];
+                let pose = pose_from_iso(&frames[link]);
+                (pose.transform_point(point), pose.rotation * dir)
+            }),
         };
         for (i, b) in self.bodies.iter().enumerate() {
             if mask & (1 << i) == 0 {
