@@ -65,7 +65,7 @@ impl CollisionWorld {
                 .zip(&bodies_of)
                 .filter(|(next, _)| **next <= horizon)
                 .fold(0u32, |m, (_, b)| m | b);
-            let posed = self.pose_some_bodies(&q, needed);
+            let posed = self.pose_some_bodies(&q, needed, true);
             for (p, next) in due.iter_mut().enumerate() {
                 if *next > horizon {
                     continue;

@@ -64,7 +64,7 @@ impl PairView<'_> {
 impl CollisionWorld {
     /// Every body posed at `q` (the world holds at most [`MAX_BODIES`]).
     pub(super) fn pose_bodies(&self, q: &JointVector) -> Posed {
-        self.pose_some_bodies(q, u32::MAX)
+        self.pose_some_bodies(q, u32::MAX, false)
     }
 
     /// Bit `i` set: body `i` takes part in pair `p` (for posing only the bodies needed).
@@ -78,8 +78,9 @@ impl CollisionWorld {
         }
     }
 
-    /// The bodies whose bit is set in `mask` posed at `q` (the others are left at identity).
-    pub(super) fn pose_some_bodies(&self, q: &JointVector, mask: u32) -> Posed {
+    /// The bodies whose bit is set in `mask` posed at `q` (the others are left at identity),
+    /// and the joint axes if `with_axes` (motion checks need them, configuration checks not).
+    pub(super) fn pose_some_bodies(&self, q: &JointVector, mask: u32, with_axes: bool) -> Posed {
         let mut frames = [Isometry3::identity(); MAX_LINKS];
         let n = self.chain.link_names().len().min(MAX_LINKS);
         self.chain.fk_links(q, &mut frames[..n]);
@@ -98,6 +99,9 @@ impl CollisionWorld {
             boxes: [empty_box; MAX_BODIES],
             obbs: [empty_obb; MAX_BODIES],
             axes: std::array::from_fn(|j| {
+                if !with_axes {
+                    return (DVec3::ZERO, DVec3::Z);
+                }
                 let (link, point, dir) = self.joint_axes[j];
                 let pose = pose_from_iso(&frames[link]);
                 (pose.transform_point(point), pose.rotation * dir)
