@@ -7,10 +7,10 @@
 //! the modules below. The modules before `cell` do no I/O beyond reading the files they are
 //! handed, so the daemon, the simulator, the tests and the benchmarks all run the same code.
 //!
-//! - [`geometry`]: triangle meshes (STL, OBJ), mass properties, convex hulls.
+//! - [`geometry`]: triangle meshes (STL, OBJ), mass properties, convex hulls, stable poses.
 //! - [`kinematics`]: forward kinematics from a URDF, analytic inverse kinematics of the UR family.
 //! - [`config`]: the serde schema of a cell, its validation, the embedded default cell.
-//! - [`cell`]: the collision world (robot links, gripper, static cell, parts) on parry3d.
+//! - [`cell`]: the collision world (robot links, gripper, static cell, parts) on parry3d-f64.
 //! - [`motion`]: the joint-space time model and motion primitives.
 //! - [`vision`]: the camera model (pinhole, Brown-Conrady distortion).
 
