@@ -12,6 +12,7 @@
 //! - [`config`]: the serde schema of a cell, its validation, the embedded default cell.
 //! - [`cell`]: the collision world (robot links, gripper, static cell, parts) on parry3d-f64.
 //! - [`motion`]: the joint-space time model and motion primitives.
+//! - [`pictures`]: shaded pictures for people (stable poses).
 //! - [`vision`]: the camera model (pinhole, Brown-Conrady distortion).
 
 pub mod cell;
@@ -19,4 +20,5 @@ pub mod config;
 pub mod geometry;
 pub mod kinematics;
 pub mod motion;
+pub mod pictures;
 pub mod vision;

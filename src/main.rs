@@ -43,6 +43,9 @@ enum Command {
         /// margin and resting normal.
         #[arg(long)]
         json: bool,
+        /// Also draw the poses side by side into this PNG (like the paper's Figure 5).
+        #[arg(long)]
+        png: Option<PathBuf>,
     },
 }
 
@@ -86,11 +89,21 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             print!("{}", EmbeddedResources::default_cell_text());
             Ok(ExitCode::SUCCESS)
         }
-        Command::StablePoses { mesh, scale, json } => stable_poses(&mesh, scale, json),
+        Command::StablePoses {
+            mesh,
+            scale,
+            json,
+            png,
+        } => stable_poses(&mesh, scale, json, png.as_deref()),
     }
 }
 
-fn stable_poses(path: &std::path::Path, scale: f64, json: bool) -> anyhow::Result<ExitCode> {
+fn stable_poses(
+    path: &std::path::Path,
+    scale: f64,
+    json: bool,
+    png: Option<&std::path::Path>,
+) -> anyhow::Result<ExitCode> {
     use pickcell::geometry::{StablePoseParams, load_mesh, mass_properties, stable_poses};
     let mesh = load_mesh(path, scale)?;
     let (lo, hi) = mesh.aabb();
@@ -105,6 +118,12 @@ fn stable_poses(path: &std::path::Path, scale: f64, json: bool) -> anyhow::Resul
     let cog = mass.centre_of_gravity;
     let poses = stable_poses(&mesh, &cog, &StablePoseParams::default())
         .with_context(|| format!("{}: stable poses", path.display()))?;
+    if let Some(out) = png {
+        pickcell::pictures::stable_poses::draw_stable_poses(&mesh, &poses)
+            .save(out)
+            .with_context(|| format!("{}: cannot write the picture", out.display()))?;
+        eprintln!("wrote {}", out.display());
+    }
     if json {
         let rows: Vec<serde_json::Value> = poses
             .iter()

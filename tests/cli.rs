@@ -91,3 +91,37 @@ fn stable_poses_json_is_a_set_of_rigid_transforms_with_probabilities() {
     assert_eq!(code, 1);
     assert!(err.contains("/nonexistent/part.stl"), "{err}");
 }
+
+#[test]
+fn stable_poses_png_has_one_panel_per_pose_each_showing_the_part() {
+    let mesh = concat!(env!("CARGO_MANIFEST_DIR"), "/data/parts/featuretype.STL");
+    let out = std::env::temp_dir().join(format!("pickcell-poses-{}.png", std::process::id()));
+    let (code, json, err) = pickcell(&[
+        "stable-poses",
+        mesh,
+        "--scale",
+        "0.0254",
+        "--json",
+        "--png",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let n = serde_json::from_str::<serde_json::Value>(&json).unwrap()["poses"]
+        .as_array()
+        .unwrap()
+        .len() as u32;
+    let img = image::open(&out).unwrap().to_rgb8();
+    let (cols, rows) = (n.min(4), n.div_ceil(4));
+    assert_eq!((img.width(), img.height()), (cols * 300, rows * 340));
+    // every panel holds copper-coloured part pixels (red well above blue)
+    for k in 0..n {
+        let (x0, y0) = ((k % 4) * 300, (k / 4) * 340);
+        let copper = (y0..y0 + 300)
+            .flat_map(|y| (x0..x0 + 300).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let p = img.get_pixel(x, y).0;
+                p[0] > 60 && i32::from(p[0]) - i32::from(p[2]) > 40
+            });
+        assert!(copper.count() > 500, "panel {k} shows no part");
+    }
+}

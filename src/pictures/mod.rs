@@ -1,0 +1,7 @@
+//! Pictures people look at rather than read: a small z-buffered rasteriser for shaded meshes,
+//! and the pictures built on it (the stable poses of a part, like the paper's Figure 5).
+
+mod raster;
+pub mod stable_poses;
+
+pub use raster::Canvas;
