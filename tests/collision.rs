@@ -306,16 +306,15 @@ fn the_gripper_alone_is_checked_at_a_tool_pose() {
     assert_eq!(hit.b, "light_table_body");
 }
 
-/// The vertices of body `name` in its own link frame, f64.
-fn local_vertices(world: &CollisionWorld, name: &str) -> (usize, Vec<Point3<f64>>) {
-    let b = world.bodies().iter().find(|b| b.name == name).unwrap();
-    let v = b
-        .shape
-        .vertices()
+/// The vertices of every body of `group` (a link may be cut into pieces) in the link frame.
+fn local_vertices(world: &CollisionWorld, group: &str) -> (usize, Vec<Point3<f64>>) {
+    let bodies: Vec<_> = world.bodies().iter().filter(|b| b.group == group).collect();
+    let v = bodies
         .iter()
+        .flat_map(|b| b.shape.vertices())
         .map(|v| Point3::new(v.x, v.y, v.z))
         .collect();
-    (b.link, v)
+    (bodies[0].link, v)
 }
 
 #[test]
@@ -372,9 +371,10 @@ fn self_collisions_are_found_and_the_allow_list_silences_them() {
     let hit = only_pair
         .first_collision(&q, 0.0)
         .expect("a vertex 5 mm inside another solid is a collision");
-    assert_eq!(
-        (hit.a.as_str(), hit.b.as_str()),
-        ("upper_arm_link", "wrist_3_link")
+    // the upper arm may be cut into pieces (`upper_arm_link#1`...): any of them
+    assert!(
+        hit.a.starts_with("upper_arm_link") && hit.b == "wrist_3_link",
+        "{hit:?}"
     );
     assert_eq!(only_pair.clearance(&q).distance_m, 0.0);
     // and allowing it too silences it, like an SRDF's disable_collisions

@@ -279,7 +279,7 @@ fn arm_bodies(
         let Some(pts) = points.get(name) else {
             continue;
         };
-        let shape = ConvexShape::hull(pts).ok_or_else(|| {
+        let flat = || {
             CellError::invalid(
                 "robot.urdf",
                 format!(
@@ -287,8 +287,25 @@ fn arm_bodies(
                     resources.display(&urdf_path)
                 ),
             )
-        })?;
-        bodies.push(super::tool_bodies::body(name, name, link, shape, robot));
+        };
+        match super::split::split_long_hull(pts) {
+            Some(pieces) => {
+                for (i, piece) in pieces.iter().enumerate() {
+                    let shape = ConvexShape::hull(piece).ok_or_else(flat)?;
+                    bodies.push(super::tool_bodies::body(
+                        &format!("{name}#{i}"),
+                        name,
+                        link,
+                        shape,
+                        robot,
+                    ));
+                }
+            }
+            None => {
+                let shape = ConvexShape::hull(pts).ok_or_else(flat)?;
+                bodies.push(super::tool_bodies::body(name, name, link, shape, robot));
+            }
+        }
     }
     Ok(bodies)
 }

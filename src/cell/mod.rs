@@ -11,6 +11,7 @@ pub mod gripper;
 mod hull_support;
 pub mod selfcheck;
 pub mod shape;
+mod split;
 pub mod summary;
 pub mod tool_bodies;
 mod urdf_geometry;
