@@ -397,9 +397,9 @@ fn margins_match_the_facet_check() {
 }
 
 /// The ring terminal's "upside down" pose (barrel top + 64-gon ring rim, ~15 degrees) is
-/// one pose, not a cluster of slivers, and the 20 ms budget holds.
+/// one pose, not a cluster of slivers.
 #[test]
-fn ring_terminal_upside_down_is_one_pose_and_fast() {
+fn ring_terminal_upside_down_is_one_pose() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mesh = load_mesh(&root.join("data/parts/ring_terminal_m5_6mm2.stl"), 0.001).unwrap();
     let cog = mass_properties(&mesh, 1000.0).unwrap().centre_of_gravity;
@@ -421,28 +421,7 @@ fn ring_terminal_upside_down_is_one_pose_and_fast() {
         assert_eq!(other.len(), 9, "{deg} deg");
         assert!((other[1].probability - near[0].probability).abs() < 1e-12);
     }
-    let mut best = f64::INFINITY;
-    for _ in 0..20 {
-        let t = std::time::Instant::now();
-        std::hint::black_box(stable_poses(&mesh, &cog, &defaults()).unwrap());
-        best = best.min(t.elapsed().as_secs_f64());
-    }
-    // Ratio against trimesh's compute_stable_poses on the same mesh (timed by the reference
-    // script; different run, same machine).
-    let tm_ms = parts()
-        .iter()
-        .find(|p| p.file.contains("ring_terminal"))
-        .and_then(|p| p.reference["trimesh_best_ms"].as_f64());
-    if let Some(tm) = tm_ms {
-        println!(
-            "ring terminal: {:.2} ms (best of 20), trimesh {tm:.1} ms (best of 10), {:.1}x faster",
-            best * 1e3,
-            tm / (best * 1e3)
-        );
-    }
-    if !cfg!(debug_assertions) {
-        assert!(best <= 0.020, "{} ms", best * 1e3);
-    }
+    // Speed is measured by `cargo bench --bench stable_poses`, not here.
 }
 
 // ---------------------------------------------------------------- bad input
