@@ -50,15 +50,8 @@ fn free_configs(
 /// that stay collision-free at the contact clearance.
 fn press_configs(cell: &Cell, rng: &mut ChaCha8Rng) -> (CollisionWorld, Vec<JointVector>) {
     let grasp = &cell.file.grasps[0];
-    let t_part_tcp = Cell::t_part_tcp(grasp);
-    let mut world = cell
-        .world_with(grasp.grasp_opening_mm * 1e-3, Some(&t_part_tcp.inverse()))
-        .expect("grasp opening");
-    for block in &cell.file.press.fixture {
-        world.allow("part", &block.name);
-    }
-    let t_base_part = cell.t_base_fixture * cell.t_fixture_part_pp;
-    let tool0 = cell.tool0_for_tcp(&(t_base_part * t_part_tcp));
+    let world = cell.placing_world(grasp).expect("grasp opening");
+    let tool0 = cell.placing_tool0(grasp);
     let base = reach(cell, &world, "PP", &tool0, cell.contact_clearance_m).free();
     assert!(!base.is_empty(), "the default cell's PP is reachable");
     let mut out = Vec::new();

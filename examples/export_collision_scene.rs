@@ -93,14 +93,8 @@ fn main() {
     }
     // deep in the press: the placing configurations, carrying the part
     let grasp = &cell.file.grasps[0];
-    let t_part_tcp = Cell::t_part_tcp(grasp);
-    let mut press = cell
-        .world_with(grasp.grasp_opening_mm * 1e-3, Some(&t_part_tcp.inverse()))
-        .expect("grasp");
-    for block in &cell.file.press.fixture {
-        press.allow("part", &block.name);
-    }
-    let tool0 = cell.tool0_for_tcp(&(cell.t_base_fixture * cell.t_fixture_part_pp * t_part_tcp));
+    let press = cell.placing_world(grasp).expect("grasp");
+    let tool0 = cell.placing_tool0(grasp);
     let base = reach(&cell, &press, "PP", &tool0, cell.contact_clearance_m).free();
     let mut rng2 = ChaCha8Rng::seed_from_u64(SEED + 2);
     let press_qs: Vec<JointVector> = (0..n)

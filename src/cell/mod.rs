@@ -217,6 +217,24 @@ impl Cell {
         Ok(world)
     }
 
+    /// The world at the placing pose of `grasp`: the gripper closed on the part, the part
+    /// carried and allowed to touch the fixture it is placed in.
+    pub fn placing_world(&self, grasp: &GraspSpec) -> Result<CollisionWorld, CellError> {
+        let t_tcp_part = Cell::t_part_tcp(grasp).inverse();
+        let mut world = self.world_with(grasp.grasp_opening_mm * 1e-3, Some(&t_tcp_part))?;
+        for block in &self.file.press.fixture {
+            world.allow(tool_bodies::PART, &block.name);
+        }
+        Ok(world)
+    }
+
+    /// `T_base_tool0` at the placing pose PP of `grasp`.
+    pub fn placing_tool0(&self, grasp: &GraspSpec) -> Isometry3<f64> {
+        self.tool0_for_tcp(
+            &(self.t_base_fixture * self.t_fixture_part_pp * Cell::t_part_tcp(grasp)),
+        )
+    }
+
     /// A part lying at `t_base_part` as an obstacle (its convex hull), named `part_<id>`.
     pub fn part_obstacle(&self, id: usize, t_base_part: &Isometry3<f64>) -> Obstacle {
         Obstacle::new(format!("part_{id}"), (*self.part.hull).clone(), t_base_part)

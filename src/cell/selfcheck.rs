@@ -181,16 +181,12 @@ pub fn reach(
 /// PP, PP*, GP (a part at the table centre) and GP* of one grasp.
 fn grasp_poses(cell: &Cell, grasp: &GraspSpec) -> Result<Vec<PoseReach>, CellError> {
     let t_part_tcp = Cell::t_part_tcp(grasp);
-    let t_tcp_part = t_part_tcp.inverse();
-    let grasp_m = grasp.grasp_opening_mm * 1e-3;
     let pre_m = grasp.pregrasp_opening_mm * 1e-3;
-    let mut carrying = cell.world_with(grasp_m, Some(&t_tcp_part))?;
-    // At PP the part sits in the fixture: it may touch it.
-    for block in &cell.file.press.fixture {
-        carrying.allow(super::tool_bodies::PART, &block.name);
-    }
+    // the part is carried, and at PP it sits in the fixture (GP* is checked the same way:
+    // the fixture is far from the table)
+    let carrying = cell.placing_world(grasp)?;
     let t_base_part_pp = cell.t_base_fixture * cell.t_fixture_part_pp;
-    let tool0_pp = cell.tool0_for_tcp(&(t_base_part_pp * t_part_tcp));
+    let tool0_pp = cell.placing_tool0(grasp);
     let retreat_fixture = Vector3::from(grasp.place_retreat_mm) * 1e-3;
     let t_base_part_pp_near =
         Translation3::from(cell.t_base_fixture.rotation * retreat_fixture) * t_base_part_pp;
