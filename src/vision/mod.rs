@@ -2,5 +2,6 @@
 //! the perception pipeline (paper 6.1).
 
 pub mod camera;
+pub mod render;
 
 pub use camera::PinholeCamera;
