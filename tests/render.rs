@@ -543,3 +543,57 @@ fn the_nearest_part_wins_where_parts_overlap() {
         assert!(count(&img, 1) > 100 && count(&img, 2) > 100);
     }
 }
+
+/// A camera low beyond the -x wall, looking across the table: the floor just behind the near
+/// wall is hidden by it, the inner face of the far wall and the far markers are seen.
+#[test]
+fn an_oblique_view_sees_walls_hide_the_floor_behind_them() {
+    let cell = Cell::default_cell().unwrap();
+    let table = TableGeometry::from_spec(&cell.file.light_table, cell.t_base_table);
+    let (half_x, h) = (table.inner_size_m[0] / 2.0, table.wall_height_m);
+    // optical frame in the table frame: z towards the target, x right, y down
+    let eye = Vector3::new(-0.45, 0.0, 0.25);
+    let z = (Vector3::new(0.1, 0.0, 0.0) - eye).normalize();
+    let x = z.cross(&Vector3::z()).normalize();
+    let y = z.cross(&x);
+    let r = UnitQuaternion::from_matrix(&Matrix3::from_columns(&[x, y, z]));
+    let t_table_camera = Isometry3::from_parts(Translation3::from(eye), r);
+    let s = Scene {
+        t_base_camera: cell.t_base_table * t_table_camera,
+        camera: PinholeCamera::from_spec(&cell.file.camera),
+        table,
+        parts: vec![],
+    };
+    let img = Renderer::new(&s.camera).render_mask(&s);
+    let label_of = |p_table: Point3<f64>| {
+        let px = s
+            .camera
+            .project(&(t_table_camera.inverse() * p_table))
+            .expect("in front");
+        assert!(
+            s.camera.contains(&px, 2.0),
+            "{p_table:?} projects outside the image: {px:?}"
+        );
+        img.label(px.x.floor() as u32, px.y.floor() as u32)
+    };
+    // the ray to the floor 2 mm inside the near wall passes through the wall (at its x it is
+    // 12 mm above the floor, the wall is 40 mm high)
+    assert_eq!(label_of(Point3::new(-half_x + 0.002, 0.0, 0.0)), LABEL_WALL);
+    // the far wall's inner face, half way up, is in plain view
+    assert_eq!(label_of(Point3::new(half_x, 0.0, h / 2.0)), LABEL_WALL);
+    // the floor in the middle is backlit, the far markers are seen
+    assert_eq!(label_of(Point3::new(0.05, 0.0, 0.0)), LABEL_BACKLIGHT);
+    for m in cell
+        .file
+        .light_table
+        .markers_mm
+        .iter()
+        .filter(|m| m[0] > 0.0)
+    {
+        assert_eq!(
+            label_of(Point3::new(m[0] * 1e-3, m[1] * 1e-3, 0.0)),
+            LABEL_MARKER,
+            "marker {m:?}"
+        );
+    }
+}
