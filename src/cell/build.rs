@@ -32,7 +32,10 @@ pub(super) fn build(
     source: &str,
     resources: &dyn Resources,
 ) -> Result<Cell, CellError> {
-    let robot = build_robot(file, source, resources)?;
+    // the arm's URDF is read once: its kinematics and its collision geometry both come from it
+    let urdf_path = join_relative(source, &file.robot.urdf);
+    let urdf = read_urdf(resources, &urdf_path)?;
+    let robot = build_robot(file, &urdf, &urdf_path, resources)?;
     let gripper = build_gripper(file, source, resources)?;
     let part = build_part(file, source, resources)?;
     let t_tool0_camera = iso_from_pose(&file.camera.mount);
@@ -40,7 +43,7 @@ pub(super) fn build(
     let mut obstacles = static_obstacles(file);
     obstacles.sort_by(|a, b| a.name.cmp(&b.name));
 
-    let mut bodies = arm_bodies(file, source, resources, &robot)?;
+    let mut bodies = arm_bodies(&urdf, &urdf_path, resources, &robot)?;
     let travel_opening_m = file.gripper.travel_opening_mm * 1e-3;
     bodies.extend(super::tool_bodies::gripper_bodies(
         &robot,
@@ -119,16 +122,15 @@ pub(super) fn build(
 
 fn build_robot(
     file: &CellFile,
-    source: &str,
+    urdf: &urdf_rs::Robot,
+    urdf_path: &str,
     resources: &dyn Resources,
 ) -> Result<RobotModel, CellError> {
     let spec = &file.robot;
-    let urdf_path = join_relative(source, &spec.urdf);
-    let urdf = read_urdf(resources, &urdf_path)?;
     let chain =
-        SerialChain::from_urdf(&urdf, &spec.base_link, &spec.tool_link).map_err(|source| {
+        SerialChain::from_urdf(urdf, &spec.base_link, &spec.tool_link).map_err(|source| {
             CellError::Kinematics {
-                key: format!("robot.urdf ({})", resources.display(&urdf_path)),
+                key: format!("robot.urdf ({})", resources.display(urdf_path)),
                 source,
             }
         })?;
@@ -137,7 +139,7 @@ fn build_robot(
             "robot.urdf",
             format!(
                 "{} has {} actuated joints between {} and {}; pickcell drives 6-axis arms",
-                resources.display(&urdf_path),
+                resources.display(urdf_path),
                 chain.dof(),
                 spec.base_link,
                 spec.tool_link
@@ -152,7 +154,7 @@ fn build_robot(
                     "no such joint between {} and {} in {} (joints: {})",
                     spec.base_link,
                     spec.tool_link,
-                    resources.display(&urdf_path),
+                    resources.display(urdf_path),
                     chain.joint_names().join(", ")
                 ),
             ));
@@ -266,14 +268,12 @@ fn joint_child_links(chain: &SerialChain) -> Result<[usize; 6], CellError> {
 }
 
 fn arm_bodies(
-    file: &CellFile,
-    source: &str,
+    urdf: &urdf_rs::Robot,
+    urdf_path: &str,
     resources: &dyn Resources,
     robot: &RobotModel,
 ) -> Result<Vec<Body>, CellError> {
-    let urdf_path = join_relative(source, &file.robot.urdf);
-    let urdf = read_urdf(resources, &urdf_path)?;
-    let points = collision_points(&urdf, &urdf_path, resources)?;
+    let points = collision_points(urdf, urdf_path, resources)?;
     let mut bodies = Vec::new();
     for (link, name) in robot.chain.link_names().iter().enumerate() {
         let Some(pts) = points.get(name) else {
@@ -284,7 +284,7 @@ fn arm_bodies(
                 "robot.urdf",
                 format!(
                     "{}: the collision geometry of link {name} is flat or empty",
-                    resources.display(&urdf_path)
+                    resources.display(urdf_path)
                 ),
             )
         };
