@@ -237,8 +237,7 @@ fn fit_ik_model(
     Ok(t_base_dh0)
 }
 
-/// For each joint, the first chain link it moves (its child): a rotation always turns the
-/// child's frame, so the first link whose orientation changes is it.
+/// For each joint, the chain link it moves (its child), as the chain records it.
 fn joint_child_links(chain: &SerialChain) -> Result<[usize; 6], CellError> {
     let n = chain.link_names().len();
     if n > MAX_LINKS {
@@ -247,24 +246,7 @@ fn joint_child_links(chain: &SerialChain) -> Result<[usize; 6], CellError> {
             format!("{n} links on the chain, at most {MAX_LINKS} are supported"),
         ));
     }
-    let mut base = [Isometry3::identity(); MAX_LINKS];
-    chain.fk_links(&[0.0; 6], &mut base[..n]);
-    let mut out = [0usize; 6];
-    for (j, slot) in out.iter_mut().enumerate() {
-        let mut q = [0.0; 6];
-        q[j] = 0.5;
-        let mut moved = [Isometry3::identity(); MAX_LINKS];
-        chain.fk_links(&q, &mut moved[..n]);
-        *slot = (0..n)
-            .find(|&i| base[i].rotation.angle_to(&moved[i].rotation) > 1e-6)
-            .ok_or_else(|| {
-                CellError::invalid(
-                    "robot.urdf",
-                    format!("joint {} moves no link", chain.joint_names()[j]),
-                )
-            })?;
-    }
-    Ok(out)
+    Ok(std::array::from_fn(|j| chain.joint_axis_in_child(j).0))
 }
 
 fn arm_bodies(

@@ -99,8 +99,8 @@ pub fn check_cell(cell: &Cell) -> Result<CellReport, CellError> {
     }
 
     let marker_pixels = markers_from_icp(cell);
+    let camera = PinholeCamera::from_spec(&cell.file.camera);
     for (i, px) in marker_pixels.iter().enumerate() {
-        let camera = PinholeCamera::from_spec(&cell.file.camera);
         if !px.is_some_and(|p| camera.contains(&p, MARKER_BORDER_PX)) {
             problems.push(Problem {
                 key: format!("light_table.markers_mm[{i}]"),

@@ -113,17 +113,7 @@ pub struct Aabb {
 impl Aabb {
     /// The world AABB of `local` seen through `pose`.
     pub fn of_box(pose: &Pose, local: &LocalBox) -> Aabb {
-        let centre = pose.transform_point(local.centre);
-        let m = DMat3::from_quat(pose.rotation);
-        let half = DVec3::new(
-            m.row(0).abs().dot(local.half),
-            m.row(1).abs().dot(local.half),
-            m.row(2).abs().dot(local.half),
-        );
-        Aabb {
-            min: centre - half,
-            max: centre + half,
-        }
+        Aabb::of_obb(&Obb::of_box(pose, local))
     }
 
     /// The world AABB of an oriented box.
