@@ -16,7 +16,9 @@ use super::urdf_geometry::{collision_points, read_urdf};
 use super::{Cell, CellError, JointLimits, PartModel, RobotModel};
 use crate::config::schema::{BoxSpec, CellFile};
 use crate::config::{Resources, iso_from_pose, join_relative};
-use crate::geometry::{MeshFormat, mass_properties, parse_mesh};
+use crate::geometry::{
+    MeshFormat, StablePose, StablePoseParams, mass_properties, parse_mesh, stable_poses,
+};
 use crate::kinematics::{JointVector, KinematicTree, SerialChain, UrModel};
 
 /// Random configurations used to find link pairs that are always within the safety distance
@@ -426,12 +428,67 @@ fn build_part(
     let mass = mass_properties(&mesh, density).map_err(geometry_err)?;
     let hull = ConvexShape::hull(&mesh.vertices)
         .ok_or_else(|| CellError::invalid("part.mesh", "the part is flat"))?;
+    let stable_poses = stable_poses(
+        &mesh,
+        &mass.centre_of_gravity,
+        &StablePoseParams::default(),
+    )
+    .map_err(geometry_err)?;
+    let grasp_poses = file
+        .grasps
+        .iter()
+        .enumerate()
+        .map(|(i, g)| grasp_pose_index(&stable_poses, &g.rest_normal_part, i))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(PartModel {
         name: spec.name.clone(),
         mesh,
         mass,
         hull: Arc::new(hull),
+        stable_poses,
+        grasp_poses,
     })
+}
+
+/// Largest angle between a grasp's `rest_normal_part` and the resting normal of the stable
+/// pose it is matched to. Merged poses (a rim of many small facets) have a mean normal, so an
+/// exact match cannot be asked for; distinct poses of real parts lie far more apart.
+const GRASP_POSE_TOLERANCE_RAD: f64 = 0.1745; // 10 degrees
+
+/// The stable pose whose resting normal is nearest to `normal` (part frame), if within
+/// [`GRASP_POSE_TOLERANCE_RAD`].
+fn grasp_pose_index(
+    poses: &[StablePose],
+    normal: &[f64; 3],
+    grasp: usize,
+) -> Result<usize, CellError> {
+    let key = format!("grasps[{grasp}].rest_normal_part");
+    let n = Vector3::from(*normal)
+        .try_normalize(1e-12)
+        .ok_or_else(|| CellError::invalid(&key, "the normal has no direction"))?;
+    let angle = |p: &StablePose| p.down_normal_part.angle(&n);
+    let best = (0..poses.len()).min_by(|&a, &b| angle(&poses[a]).total_cmp(&angle(&poses[b])));
+    match best {
+        Some(i) if angle(&poses[i]) <= GRASP_POSE_TOLERANCE_RAD => Ok(i),
+        _ => {
+            let listed: Vec<String> = poses
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let d = p.down_normal_part;
+                    format!("#{i} [{:.3}, {:.3}, {:.3}]", d.x, d.y, d.z)
+                })
+                .collect();
+            Err(CellError::invalid(
+                key,
+                format!(
+                    "the part has no stable pose resting on this face (within 10 degrees); \
+                     its resting normals are {}",
+                    listed.join(", ")
+                ),
+            ))
+        }
+    }
 }
 
 fn box_obstacle(spec: &BoxSpec, t_base_parent: &Isometry3<f64>) -> Obstacle {
@@ -535,22 +592,4 @@ fn always_close_pairs(
         .collect();
     out.sort();
     out
-}
-
-/// The rest transform for a resting face with outward normal `n` (part frame): the part
-/// turned so that `n` points down, its lowest point on z = 0, its centre of gravity above
-/// the origin. A stand-in until the stable-pose analysis provides the exact transforms.
-pub fn rest_transform(part: &PartModel, n: &Vector3<f64>) -> Isometry3<f64> {
-    let rot =
-        UnitQuaternion::rotation_between(&n.normalize(), &-Vector3::z()).unwrap_or_else(|| {
-            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-        });
-    let cog = rot * part.mass.centre_of_gravity;
-    let min_z = part
-        .mesh
-        .vertices
-        .iter()
-        .map(|p| (rot * p).z)
-        .fold(f64::INFINITY, f64::min);
-    Isometry3::from_parts(Translation3::new(-cog.x, -cog.y, -min_z), rot)
 }

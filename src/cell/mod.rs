@@ -20,7 +20,6 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-pub use build::rest_transform;
 pub use collision::{Clearance, CollisionPair, CollisionWorld, MotionCheck, Obstacle};
 pub use error::CellError;
 pub use gripper::GripperModel;
@@ -28,7 +27,7 @@ pub use shape::ConvexShape;
 
 use crate::config::schema::{CellFile, GraspSpec};
 use crate::config::{EmbeddedResources, Resources, default_cell_file};
-use crate::geometry::{MassProperties, TriMesh};
+use crate::geometry::{MassProperties, StablePose, TriMesh};
 use crate::kinematics::{JointVector, SerialChain, UrModel};
 
 /// Limits of one joint as the planner uses them.
@@ -87,6 +86,10 @@ pub struct PartModel {
     pub mesh: TriMesh,
     pub mass: MassProperties,
     pub hull: Arc<ConvexShape>,
+    /// The resting poses on the table (paper 5.1), most probable first.
+    pub stable_poses: Vec<StablePose>,
+    /// For each grasp of the cell file, the index in `stable_poses` of the pose it is for.
+    pub grasp_poses: Vec<usize>,
 }
 
 /// A whole cell, ready for kinematic and collision queries.
@@ -173,8 +176,32 @@ impl Cell {
         t_base_tcp * self.t_tool0_tcp().inverse()
     }
 
-    /// `T_base_part` of a part resting on the table at `(x, y)` metres in the table frame,
-    /// turned by `yaw_rad` about the vertical, on the face whose outward normal is `rest_normal`.
+    /// `T_base_part` of a part resting on the table in stable pose `pose` (an index in
+    /// `part.stable_poses`), its frame moved to `(x, y)` metres in the table frame and turned
+    /// by `yaw_rad` about the vertical from the pose's canonical yaw.
+    ///
+    /// # Panics
+    /// When `pose` is not an index of `part.stable_poses` (a programming error: indices come
+    /// from that list).
+    pub fn part_at(&self, x_m: f64, y_m: f64, yaw_rad: f64, pose: usize) -> Isometry3<f64> {
+        let place = Isometry3::from_parts(
+            Translation3::new(x_m, y_m, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad),
+        );
+        self.t_base_table * place * self.part.stable_poses[pose].t_table_part
+    }
+
+    /// The index of the stable pose whose resting normal (part frame) is nearest to
+    /// `rest_normal`.
+    pub fn nearest_stable_pose(&self, rest_normal: &Vector3<f64>) -> usize {
+        let angle = |i: usize| self.part.stable_poses[i].down_normal_part.angle(rest_normal);
+        (0..self.part.stable_poses.len())
+            .min_by(|&a, &b| angle(a).total_cmp(&angle(b)))
+            .unwrap_or(0)
+    }
+
+    /// As [`Cell::part_at`], for the stable pose resting nearest to the face with outward
+    /// normal `rest_normal` (part frame).
     pub fn part_on_table(
         &self,
         x_m: f64,
@@ -182,11 +209,7 @@ impl Cell {
         yaw_rad: f64,
         rest_normal: &Vector3<f64>,
     ) -> Isometry3<f64> {
-        let place = Isometry3::from_parts(
-            Translation3::new(x_m, y_m, 0.0),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_rad),
-        );
-        self.t_base_table * place * rest_transform(&self.part, rest_normal)
+        self.part_at(x_m, y_m, yaw_rad, self.nearest_stable_pose(rest_normal))
     }
 
     /// The collision world with the gripper at `opening_m` and, if given, the part carried at
