@@ -11,6 +11,7 @@
 //! - [`kinematics`]: forward kinematics from a URDF, analytic inverse kinematics of the UR family.
 //! - [`config`]: the serde schema of a cell, its validation, the embedded default cell.
 //! - [`cell`]: the collision world (robot links, gripper, static cell, parts) on parry3d-f64.
+//! - [`grasp`]: grasp plans, their validation, pickability analysis and statistics.
 //! - [`motion`]: the joint-space time model and motion primitives.
 //! - [`pictures`]: shaded pictures for people (stable poses).
 //! - [`vision`]: the camera model (pinhole, Brown-Conrady distortion).
@@ -18,6 +19,7 @@
 pub mod cell;
 pub mod config;
 pub mod geometry;
+pub mod grasp;
 pub mod kinematics;
 pub mod motion;
 pub mod pictures;

@@ -10,6 +10,8 @@ use pickcell::cell::summary::summary_text;
 use pickcell::cell::{Cell, CellError};
 use pickcell::config::EmbeddedResources;
 
+mod cli;
+
 #[derive(Parser)]
 #[command(
     name = "pickcell",
@@ -46,6 +48,25 @@ enum Command {
         /// Also draw the poses side by side into this PNG (like the paper's Figure 5).
         #[arg(long)]
         png: Option<PathBuf>,
+    },
+    /// The cell's grasp plans, their validation (paper 5.4) and the pickability statistics
+    /// of parts dropped at random on the light table, as the paper's Table IV.
+    Grasps {
+        /// A cell YAML file (the embedded default cell when none is given).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Random arrangements to analyse.
+        #[arg(long, default_value_t = 500)]
+        scenes: usize,
+        /// Parts per arrangement.
+        #[arg(long, default_value_t = 10)]
+        parts: usize,
+        /// Seed of the arrangements (printed with the results).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print JSON instead of tables.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -95,6 +116,22 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             json,
             png,
         } => stable_poses(&mesh, scale, json, png.as_deref()),
+        Command::Grasps {
+            config,
+            scenes,
+            parts,
+            seed,
+            json,
+        } => {
+            let cell = load(config).context("the cell could not be loaded")?;
+            let params = pickcell::grasp::DropParams {
+                scenes,
+                parts_per_scene: parts,
+                seed,
+                ..Default::default()
+            };
+            cli::grasps::run(&cell, &params, json)
+        }
     }
 }
 

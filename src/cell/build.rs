@@ -428,12 +428,8 @@ fn build_part(
     let mass = mass_properties(&mesh, density).map_err(geometry_err)?;
     let hull = ConvexShape::hull(&mesh.vertices)
         .ok_or_else(|| CellError::invalid("part.mesh", "the part is flat"))?;
-    let stable_poses = stable_poses(
-        &mesh,
-        &mass.centre_of_gravity,
-        &StablePoseParams::default(),
-    )
-    .map_err(geometry_err)?;
+    let stable_poses = stable_poses(&mesh, &mass.centre_of_gravity, &StablePoseParams::default())
+        .map_err(geometry_err)?;
     let grasp_poses = file
         .grasps
         .iter()

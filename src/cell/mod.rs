@@ -194,7 +194,11 @@ impl Cell {
     /// The index of the stable pose whose resting normal (part frame) is nearest to
     /// `rest_normal`.
     pub fn nearest_stable_pose(&self, rest_normal: &Vector3<f64>) -> usize {
-        let angle = |i: usize| self.part.stable_poses[i].down_normal_part.angle(rest_normal);
+        let angle = |i: usize| {
+            self.part.stable_poses[i]
+                .down_normal_part
+                .angle(rest_normal)
+        };
         (0..self.part.stable_poses.len())
             .min_by(|&a, &b| angle(a).total_cmp(&angle(b)))
             .unwrap_or(0)

@@ -1,0 +1,4 @@
+//! Subcommands of the `pickcell` binary that do more than a few lines.
+
+pub mod grasps;
+pub mod progress;
