@@ -13,6 +13,7 @@
 //! - [`cell`]: the collision world (robot links, gripper, static cell, parts) on parry3d-f64.
 //! - [`grasp`]: grasp plans, their validation, pickability analysis and statistics.
 //! - [`motion`]: the joint-space time model and motion primitives.
+//! - [`precompute`]: the offline stage and the versioned cell bundle it writes.
 //! - [`pictures`]: shaded pictures for people (stable poses).
 //! - [`vision`]: the camera model (pinhole, Brown-Conrady distortion).
 
@@ -23,4 +24,5 @@ pub mod grasp;
 pub mod kinematics;
 pub mod motion;
 pub mod pictures;
+pub mod precompute;
 pub mod vision;

@@ -30,6 +30,26 @@ enum Command {
     CheckConfig {
         /// A cell YAML file; its relative paths are resolved against its directory.
         file: Option<PathBuf>,
+        /// Also say whether this cell bundle is valid and current for the cell.
+        #[arg(long)]
+        bundle: Option<PathBuf>,
+    },
+    /// Run the offline stage for a cell (grasp validation, pickability statistics, ...) and
+    /// write its cell bundle, keyed by the cell's digest.
+    Precompute {
+        /// A cell YAML file (the embedded default cell when none is given).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The bundle to write (default: beside the cell file with the extension .bundle,
+        /// or default_cell.bundle here for the embedded cell).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Random arrangements for the pickability statistics.
+        #[arg(long, default_value_t = 500)]
+        scenes: usize,
+        /// Seed of the arrangements.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Print the embedded default cell file, a starting point for a cell of your own.
     DefaultConfig,
@@ -105,7 +125,21 @@ fn error_chain(e: &anyhow::Error) -> String {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::CheckConfig { file } => check_config(file),
+        Command::CheckConfig { file, bundle } => check_config(file, bundle),
+        Command::Precompute {
+            config,
+            out,
+            scenes,
+            seed,
+        } => {
+            let out =
+                out.unwrap_or_else(|| cli::precompute::default_bundle_path(config.as_deref()));
+            let cell = load(config).context("the cell could not be loaded")?;
+            let mut params = pickcell::precompute::PrecomputeParams::default();
+            params.drops.scenes = scenes;
+            params.drops.seed = seed;
+            cli::precompute::run(&cell, &params, &out)
+        }
         Command::DefaultConfig => {
             print!("{}", EmbeddedResources::default_cell_text());
             Ok(ExitCode::SUCCESS)
@@ -218,11 +252,15 @@ fn load(file: Option<PathBuf>) -> Result<Cell, CellError> {
     }
 }
 
-fn check_config(file: Option<PathBuf>) -> anyhow::Result<ExitCode> {
+fn check_config(file: Option<PathBuf>, bundle: Option<PathBuf>) -> anyhow::Result<ExitCode> {
     let cell = load(file).context("the cell could not be loaded")?;
     let report = check_cell(&cell).context("the cell's self-checks could not run")?;
     print!("{}", summary_text(&cell, &report));
-    Ok(if report.problems.is_empty() {
+    let bundle_ok = match bundle {
+        Some(path) => cli::precompute::check(&cell, &path)?,
+        None => true,
+    };
+    Ok(if report.problems.is_empty() && bundle_ok {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE

@@ -15,7 +15,7 @@ use super::shape::ConvexShape;
 use super::urdf_geometry::{collision_points, read_urdf};
 use super::{Cell, CellError, JointLimits, PartModel, RobotModel};
 use crate::config::schema::{BoxSpec, CellFile};
-use crate::config::{Resources, iso_from_pose, join_relative};
+use crate::config::{DigestResources, Resources, iso_from_pose, join_relative};
 use crate::geometry::{
     MeshFormat, StablePose, StablePoseParams, mass_properties, parse_mesh, stable_poses,
 };
@@ -34,6 +34,13 @@ pub(super) fn build(
     source: &str,
     resources: &dyn Resources,
 ) -> Result<Cell, CellError> {
+    let digest = DigestResources::new(resources, file);
+    let mut cell = build_from(file, source, &digest)?;
+    cell.digest = digest.finish();
+    Ok(cell)
+}
+
+fn build_from(file: &CellFile, source: &str, resources: &dyn Resources) -> Result<Cell, CellError> {
     // the arm's URDF is read once: its kinematics and its collision geometry both come from it
     let urdf_path = join_relative(source, &file.robot.urdf);
     let urdf = read_urdf(resources, &urdf_path)?;
@@ -119,6 +126,7 @@ pub(super) fn build(
         contact_clearance_m: file.contact_clearance_mm * 1e-3,
         auto_allowed,
         world,
+        digest: [0; 32],
     })
 }
 

@@ -116,6 +116,9 @@ pub struct Cell {
     pub auto_allowed: Vec<(String, String)>,
     /// The collision world with the gripper at its travel opening and nothing carried.
     pub world: CollisionWorld,
+    /// SHA-256 of the cell file's content and of every file it names (URDFs, meshes): what
+    /// a cell bundle is keyed by. The same for a file on disk and its embedded copy.
+    pub digest: [u8; 32],
 }
 
 impl Cell {

@@ -1,4 +1,5 @@
 //! Subcommands of the `pickcell` binary that do more than a few lines.
 
 pub mod grasps;
+pub mod precompute;
 pub mod progress;

@@ -15,8 +15,8 @@ pub mod validate;
 pub use error::{ConfigError, Problem};
 pub use pose::{iso_from_pose, rpy_from_rotation};
 pub use resources::{
-    DEFAULT_CELL_FILE, EmbeddedResources, FileResources, Resources, file_resources_for,
-    join_relative,
+    DEFAULT_CELL_FILE, DigestResources, EmbeddedResources, FileResources, Resources, digest_hex,
+    file_resources_for, join_relative,
 };
 pub use schema::{CELL_FORMAT_VERSION, CellFile};
 

@@ -157,3 +157,62 @@ pub fn file_resources_for(cell_path: &Path) -> (FileResources, String) {
         .unwrap_or_default();
     (FileResources { root }, name)
 }
+
+/// Passes reads through to another source and keeps a SHA-256 digest of the bytes read, in
+/// read order: with the parsed cell file, it identifies everything a cell was built from
+/// (see [`cell_digest`]), wherever the files came from.
+pub struct DigestResources<'a> {
+    inner: &'a dyn Resources,
+    hasher: std::sync::Mutex<sha2::Sha256>,
+}
+
+impl<'a> DigestResources<'a> {
+    /// Starts a digest over `inner`, seeded with the cell file's content.
+    pub fn new(inner: &'a dyn Resources, file: &super::CellFile) -> Self {
+        use sha2::Digest;
+        let mut hasher = sha2::Sha256::new();
+        hasher.update(b"pickcell cell digest 1\n");
+        // serde_json writes struct fields in declaration order: a stable text of the file's
+        // meaning, blind to comments and formatting
+        let text = serde_json::to_vec(file).unwrap_or_default();
+        hasher.update((text.len() as u64).to_le_bytes());
+        hasher.update(&text);
+        DigestResources {
+            inner,
+            hasher: std::sync::Mutex::new(hasher),
+        }
+    }
+
+    /// The digest of the file and of everything read so far.
+    pub fn finish(self) -> [u8; 32] {
+        use sha2::Digest;
+        let hasher = self
+            .hasher
+            .into_inner()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        hasher.finalize().into()
+    }
+}
+
+impl Resources for DigestResources<'_> {
+    fn read(&self, path: &str) -> Result<Vec<u8>, ConfigError> {
+        use sha2::Digest;
+        let bytes = self.inner.read(path)?;
+        let mut h = self
+            .hasher
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        h.update((bytes.len() as u64).to_le_bytes());
+        h.update(&bytes);
+        Ok(bytes)
+    }
+
+    fn display(&self, path: &str) -> String {
+        self.inner.display(path)
+    }
+}
+
+/// The digest as lowercase hex.
+pub fn digest_hex(digest: &[u8; 32]) -> String {
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}

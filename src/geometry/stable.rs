@@ -61,7 +61,7 @@ impl Default for StablePoseParams {
 }
 
 /// One resting pose of a part on the table.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StablePose {
     /// Part frame -> table frame: z up, resting facet on z = 0, yaw canonical as trimesh's
     /// `compute_stable_poses` (rows of the rotation: x = normalised (-z_y, z_x, 0), y = z x x,
