@@ -17,18 +17,10 @@ use crate::cell::Cell;
 use crate::grasp::{Analyser, DropParams, GraspPlan, drop_statistics, validate_plan};
 
 /// Settings of a precompute run that are not part of the cell file.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PrecomputeParams {
     /// The random drops of the pickability statistics.
     pub drops: DropParams,
-}
-
-impl Default for PrecomputeParams {
-    fn default() -> Self {
-        PrecomputeParams {
-            drops: DropParams::default(),
-        }
-    }
 }
 
 /// Progress of a precompute run: the stage's name, steps done, steps in all.
