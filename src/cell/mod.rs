@@ -31,7 +31,7 @@ use crate::geometry::{MassProperties, StablePose, TriMesh};
 use crate::kinematics::{JointVector, SerialChain, UrModel};
 
 /// Limits of one joint as the planner uses them.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JointLimits {
     pub name: String,
     pub lower_rad: f64,

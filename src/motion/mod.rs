@@ -1,7 +1,33 @@
-//! Motion in joint space. For now the paper's time model (section 6.4): per joint a
-//! trapezoidal (or triangular) speed profile, all joints synchronised so that the slowest one
-//! decides. The planner, smoothing and the last safety gate come with the motion-planning work.
+//! Motion in joint space (paper 5.6, 6.4-6.5): the time model, the planner seams in the
+//! spirit of OMPL (state space, validity and motion checkers, problem, termination, status),
+//! the PRM roadmap with lazy online checks and RRT-Connect as its fallback, path smoothing,
+//! time-parameterised trajectories, and the last safety gate every trajectory passes.
 
+pub mod cell_roadmap;
+pub mod gate;
+pub mod plan;
+pub mod planner;
+pub mod prm;
+pub mod problem;
+pub mod rrt_connect;
+pub mod simplify;
+pub mod space;
+pub mod termination;
 pub mod time_model;
+pub mod trajectory;
+pub mod validity;
 
-pub use time_model::{JointProfile, SyncedMotion, joint_time_s, motion_time_s};
+pub use gate::{GateFault, GateReport, check_trajectory};
+pub use plan::{MotionPlan, PlanBudget, plan_motion};
+pub use planner::{Planner, SpaceInformation};
+pub use prm::{Prm, PrmParams, Roadmap, RoadmapEdge, Verdict};
+pub use problem::{JointPath, PlannerStatus, ProblemDefinition};
+pub use rrt_connect::{RrtConnect, RrtConnectParams};
+pub use simplify::{SimplifyParams, SimplifyReport, path_cost_s, simplify_path};
+pub use space::{JointSpace, StateSpace};
+pub use termination::Termination;
+pub use time_model::{
+    JointProfile, SyncedMotion, joint_time_s, motion_time_s, straight_motion_time_s,
+};
+pub use trajectory::{Piece, Trajectory};
+pub use validity::{MotionValidator, StateValidityChecker, WorldValidity};

@@ -127,3 +127,37 @@ impl SyncedMotion {
         std::array::from_fn(|j| self.joints[j].sample(t_s).0)
     }
 }
+
+/// The time of the straight joint-space motion `q0 -> q1` when every joint follows one
+/// common profile (`q(t) = q0 + (q1 - q0) s(t)`), so the motion stays on the straight line:
+/// `s` is a trapezoid limited by the joint whose speed and acceleration limits bind it. With
+/// equal limits on all joints (the paper's) it equals [`motion_time_s`]; otherwise it can be
+/// longer, and it is the duration [`super::Trajectory::stop_and_go`] gives the segment.
+///
+/// ```
+/// use pickcell::motion::{motion_time_s, straight_motion_time_s};
+/// use pickcell::cell::JointLimits;
+/// let l = JointLimits { name: "j".into(), lower_rad: -6.0, upper_rad: 6.0, vmax_rad_s: 0.2667, amax_rad_s2: 0.6667 };
+/// let limits = std::array::from_fn(|_| l.clone());
+/// let (a, b) = ([0.0; 6], [1.0, -0.3, 0.2, 0.0, 0.5, 0.05]);
+/// assert!((straight_motion_time_s(&a, &b, &limits) - motion_time_s(&a, &b, &limits)).abs() < 1e-12);
+/// ```
+pub fn straight_motion_time_s(
+    q0: &JointVector,
+    q1: &JointVector,
+    limits: &[JointLimits; 6],
+) -> f64 {
+    let (mut vs, mut acc) = (f64::INFINITY, f64::INFINITY);
+    for j in 0..6 {
+        let d = (q1[j] - q0[j]).abs();
+        if d > 1e-15 {
+            vs = vs.min(limits[j].vmax_rad_s / d);
+            acc = acc.min(limits[j].amax_rad_s2 / d);
+        }
+    }
+    if vs.is_finite() {
+        joint_time_s(1.0, vs, acc)
+    } else {
+        0.0
+    }
+}

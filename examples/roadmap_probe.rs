@@ -1,0 +1,37 @@
+use pickcell::cell::Cell;
+use pickcell::grasp::GraspPlan;
+use pickcell::motion::PrmParams;
+use pickcell::motion::cell_roadmap::build_roadmap;
+use std::time::Instant;
+
+fn main() {
+    let cell = Cell::default_cell().unwrap();
+    let plans = GraspPlan::all(&cell);
+    let t = Instant::now();
+    let mut last = String::new();
+    let rm = build_roadmap(&cell, &plans, &PrmParams::default(), &mut |s, d, n| {
+        if s != last {
+            eprintln!("{:.2}s {s}", t.elapsed().as_secs_f64());
+            last = s.to_string();
+        }
+        let _ = (d, n);
+    })
+    .unwrap();
+    eprintln!(
+        "{:.2}s done: {} nodes {} edges",
+        t.elapsed().as_secs_f64(),
+        rm.nodes.len(),
+        rm.edges.len()
+    );
+    for w in 0..rm.worlds {
+        let free = rm
+            .edges
+            .iter()
+            .filter(|e| e.verdicts[w] == pickcell::motion::Verdict::Free)
+            .count();
+        eprintln!(
+            "world {w}: free {free}, connectivity {:?}",
+            rm.connectivity(w)
+        );
+    }
+}

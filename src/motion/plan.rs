@@ -1,0 +1,114 @@
+//! One motion of the cycle, planned end to end: the roadmap query (with its fallback), the
+//! smoothing, the time parameterisation and the last safety gate. What comes out has either
+//! passed the gate or is refused with the gate's reason; it is never handed on otherwise.
+
+use std::time::{Duration, Instant};
+
+use super::gate::{GateFault, GateReport, check_trajectory};
+use super::planner::{Planner, SpaceInformation};
+use super::prm::{Prm, Roadmap};
+use super::problem::{JointPath, PlannerStatus, ProblemDefinition};
+use super::simplify::{SimplifyParams, SimplifyReport, path_cost_s, simplify_path};
+use super::space::JointSpace;
+use super::termination::Termination;
+use super::trajectory::Trajectory;
+use super::validity::WorldValidity;
+
+/// How long each stage may take.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanBudget {
+    /// The roadmap query and, when it fails, the single-query fallback.
+    pub query: Duration,
+    /// Smoothing after a path is found.
+    pub smoothing: Duration,
+}
+
+impl Default for PlanBudget {
+    fn default() -> Self {
+        PlanBudget {
+            query: Duration::from_millis(500),
+            smoothing: Duration::from_millis(5),
+        }
+    }
+}
+
+/// A planned motion and what it took.
+#[derive(Debug, Clone)]
+pub struct MotionPlan {
+    /// The planner's answer (its path is the unsmoothed one).
+    pub status: PlannerStatus,
+    /// The smoothed path and its trajectory, when solved and passed by the gate.
+    pub path: Option<JointPath>,
+    pub trajectory: Option<Trajectory>,
+    pub smoothing: Option<SimplifyReport>,
+    /// The gate's verdict on the trajectory (absent when nothing was solved).
+    pub gate: Option<Result<GateReport, GateFault>>,
+    pub query_s: f64,
+    pub smoothing_s: f64,
+    pub gate_s: f64,
+}
+
+impl MotionPlan {
+    /// The trajectory to execute: only one that passed the gate.
+    pub fn approved(&self) -> Option<&Trajectory> {
+        match &self.gate {
+            Some(Ok(_)) => self.trajectory.as_ref(),
+            _ => None,
+        }
+    }
+}
+
+/// Plans `problem` in `world` over `roadmap`.
+pub fn plan_motion(
+    roadmap: &Roadmap,
+    world: &WorldValidity,
+    problem: &ProblemDefinition,
+    budget: &PlanBudget,
+    smoothing: &SimplifyParams,
+) -> MotionPlan {
+    let space = JointSpace::new(&roadmap.limits);
+    let si = SpaceInformation::of_world(&space, world);
+    let started = Instant::now();
+    let mut prm = Prm::new(roadmap);
+    let status = prm.solve(&si, problem, &Termination::after(budget.query));
+    let query_s = started.elapsed().as_secs_f64();
+    let mut plan = MotionPlan {
+        status,
+        path: None,
+        trajectory: None,
+        smoothing: None,
+        gate: None,
+        query_s,
+        smoothing_s: 0.0,
+        gate_s: 0.0,
+    };
+    let Some(raw) = plan.status.path() else {
+        return plan;
+    };
+    let mut path = raw.clone();
+    let started = Instant::now();
+    let report = simplify_path(
+        &si,
+        &mut path,
+        &roadmap.limits,
+        smoothing,
+        &Termination::after(budget.smoothing),
+    );
+    plan.smoothing_s = started.elapsed().as_secs_f64();
+    debug_assert!(report.cost_after_s <= path_cost_s(raw, &roadmap.limits) + 1e-9);
+    let trajectory = Trajectory::stop_and_go(&path, &roadmap.limits);
+    let started = Instant::now();
+    let verdict = check_trajectory(
+        &trajectory,
+        Some(&problem.start),
+        &world.world,
+        world.margin_m,
+        &roadmap.limits,
+    );
+    plan.gate_s = started.elapsed().as_secs_f64();
+    plan.smoothing = Some(report);
+    plan.gate = Some(verdict);
+    plan.path = Some(path);
+    plan.trajectory = Some(trajectory);
+    plan
+}

@@ -1,0 +1,81 @@
+//! Validity of states and motions (OMPL's `StateValidityChecker` and `MotionValidator`),
+//! backed by the collision world with a safety margin. Planners see only these traits.
+
+use std::cell::Cell as Counter;
+
+use crate::cell::{CollisionPair, CollisionWorld, MotionCheck};
+use crate::kinematics::JointVector;
+
+/// Is a single state allowed?
+pub trait StateValidityChecker {
+    fn is_valid(&self, q: &JointVector) -> bool;
+    /// Why `q` is not valid, for reports (`None` when it is).
+    fn why_invalid(&self, q: &JointVector) -> Option<String>;
+}
+
+/// Is the straight motion between two states allowed? Counts what it was asked.
+pub trait MotionValidator {
+    fn check_motion(&self, a: &JointVector, b: &JointVector) -> bool;
+    /// (valid, invalid) motions checked so far.
+    fn counts(&self) -> (u64, u64);
+}
+
+/// A collision world with a margin, as both checkers. Joint limits are the space's business
+/// ([`super::StateSpace::satisfies_bounds`]); here only collisions count.
+#[derive(Debug, Clone)]
+pub struct WorldValidity {
+    pub world: CollisionWorld,
+    pub margin_m: f64,
+    valid: Counter<u64>,
+    invalid: Counter<u64>,
+}
+
+impl WorldValidity {
+    pub fn new(world: CollisionWorld, margin_m: f64) -> WorldValidity {
+        WorldValidity {
+            world,
+            margin_m,
+            valid: Counter::new(0),
+            invalid: Counter::new(0),
+        }
+    }
+
+    /// The first pair too close at `q`.
+    pub fn first_collision(&self, q: &JointVector) -> Option<CollisionPair> {
+        self.world.first_collision(q, self.margin_m)
+    }
+}
+
+impl StateValidityChecker for WorldValidity {
+    fn is_valid(&self, q: &JointVector) -> bool {
+        q.iter().all(|v| v.is_finite()) && self.world.is_free(q, self.margin_m)
+    }
+
+    fn why_invalid(&self, q: &JointVector) -> Option<String> {
+        if !q.iter().all(|v| v.is_finite()) {
+            return Some("a joint value is not a number".into());
+        }
+        self.first_collision(q).map(|p| {
+            format!(
+                "in collision ({p}) at the {:.1} mm margin",
+                self.margin_m * 1e3
+            )
+        })
+    }
+}
+
+impl MotionValidator for WorldValidity {
+    fn check_motion(&self, a: &JointVector, b: &JointVector) -> bool {
+        let free = matches!(
+            self.world.check_motion(a, b, self.margin_m),
+            MotionCheck::Free { .. }
+        );
+        let c = if free { &self.valid } else { &self.invalid };
+        c.set(c.get() + 1);
+        free
+    }
+
+    fn counts(&self) -> (u64, u64) {
+        (self.valid.get(), self.invalid.get())
+    }
+}
