@@ -318,11 +318,11 @@ fn stop_and_go_trajectories_take_the_papers_time_and_respect_the_limits() {
     let dt = 1e-3;
     let samples = traj.sample(dt);
     for w in samples.windows(3) {
-        for j in 0..6 {
+        for (j, l) in limits.iter().enumerate() {
             let v = (w[2].1[j] - w[0].1[j]) / (2.0 * dt);
             let a = (w[2].1[j] - 2.0 * w[1].1[j] + w[0].1[j]) / (dt * dt);
-            assert!(v.abs() <= limits[j].vmax_rad_s * 1.001 + 1e-9);
-            assert!(a.abs() <= limits[j].amax_rad_s2 * 1.01 + 1e-6);
+            assert!(v.abs() <= l.vmax_rad_s * 1.001 + 1e-9);
+            assert!(a.abs() <= l.amax_rad_s2 * 1.01 + 1e-6);
         }
     }
     let (end, v_end) = traj.state(traj.duration_s());
