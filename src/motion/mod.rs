@@ -9,6 +9,7 @@ pub mod plan;
 pub mod planner;
 pub mod prm;
 pub mod problem;
+pub mod queries;
 pub mod rrt_connect;
 pub mod simplify;
 pub mod space;

@@ -71,7 +71,8 @@ pub struct Roadmap {
     pub edges: Vec<RoadmapEdge>,
     /// Worlds the verdicts are for.
     pub worlds: usize,
-    /// Per node, the indices of its edges.
+    /// Per node, the indices of its edges (rebuilt by [`Roadmap::reindex`] after loading).
+    #[serde(skip)]
     adjacency: Vec<Vec<u32>>,
     pub limits: [JointLimits; 6],
 }
