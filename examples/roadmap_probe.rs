@@ -9,7 +9,7 @@ fn main() {
     let plans = GraspPlan::all(&cell);
     let t = Instant::now();
     let mut last = String::new();
-    let rm = build_roadmap(&cell, &plans, &PrmParams::default(), &mut |s, d, n| {
+    let mut rm = build_roadmap(&cell, &plans, &PrmParams::default(), &mut |s, d, n| {
         if s != last {
             eprintln!("{:.2}s {s}", t.elapsed().as_secs_f64());
             last = s.to_string();
@@ -33,5 +33,28 @@ fn main() {
             "world {w}: free {free}, connectivity {:?}",
             rm.connectivity(w)
         );
+    }
+    let t = Instant::now();
+    let rep = pickcell::motion::precomputed::extend_roadmap(
+        &cell,
+        &plans,
+        &mut rm,
+        &Default::default(),
+        &mut |_, _, _| {},
+    )
+    .unwrap();
+    eprintln!(
+        "{:.2}s extended: cases {} pickable {} added {} failed {} stored {}; now {} nodes {} edges",
+        t.elapsed().as_secs_f64(),
+        rep.cases,
+        rep.pickable_cases,
+        rep.paths_added,
+        rep.paths_failed,
+        rep.stored.len(),
+        rm.nodes.len(),
+        rm.edges.len()
+    );
+    for w in 0..rm.worlds {
+        eprintln!("world {w}: connectivity {:?}", rm.connectivity(w));
     }
 }

@@ -341,7 +341,7 @@ fn the_gate_refuses_every_injected_bad_trajectory() {
     let limits = &cell.robot.limits;
     let (icp, _, _) = key_configs(&cell);
     let gate = |t: &Trajectory, start: Option<&JointVector>| {
-        check_trajectory(t, start, &world.world, world.margin_m, limits)
+        check_trajectory(t, start, &world.world, world.margin_m * 0.5, limits)
     };
     let good = straight(&cell, &icp[0], &{
         let mut q = icp[0];

@@ -78,7 +78,7 @@ pub fn build_roadmap(
     plans: &[GraspPlan],
     params: &PrmParams,
     progress: &mut dyn FnMut(&str, usize, usize),
-) -> Result<Roadmap, crate::cell::CellError> {
+) -> Result<Roadmap, super::MotionError> {
     let space = JointSpace::new(&cell.robot.limits);
     let worlds = roadmap_worlds(cell, plans)?;
     let seeds = key_configurations(cell, plans, &worlds);

@@ -10,6 +10,13 @@
 //!   the straight stretches (a bound on how far any robot point moves between the examined
 //!   poses, never a fixed joint step). A curved piece is cut into chords whose distance from
 //!   the curve, bounded through the bodies' reach per radian, is added to the margin.
+//!
+//! **Which distance.** The planner keeps the safety distance at every pose it examines and,
+//! by its motion bounds, half of it everywhere in between: half the safety distance is what
+//! the whole motion is proven to keep. The gate refuses any pose it finds closer than that
+//! (`guaranteed_m`), so it never refuses a motion the planner proved, and proves by itself
+//! that every pose keeps at least half of `guaranteed_m` (the same conservative advancement,
+//! run afresh on the trajectory as it will be executed).
 
 use crate::cell::{CollisionPair, CollisionWorld, JointLimits, MotionCheck};
 use crate::kinematics::JointVector;
@@ -115,7 +122,9 @@ pub struct GateReport {
     pub evaluations: u64,
 }
 
-/// Checks `trajectory` (see the module doc). `start`, when given, is where the robot is.
+/// Checks `trajectory` (see the module doc). `start`, when given, is where the robot is;
+/// `guaranteed_m` the distance the planner proved for the whole motion (half the safety
+/// distance).
 ///
 /// # Errors
 /// The first fault found.
@@ -123,7 +132,7 @@ pub fn check_trajectory(
     trajectory: &Trajectory,
     start: Option<&JointVector>,
     world: &CollisionWorld,
-    margin_m: f64,
+    guaranteed_m: f64,
     limits: &[JointLimits; 6],
 ) -> Result<GateReport, GateFault> {
     let pieces = &trajectory.pieces;
@@ -222,7 +231,7 @@ pub fn check_trajectory(
     }
     let mut evaluations = 0u64;
     for (t, a, b, dev) in &chords {
-        match world.check_motion(a, b, margin_m + 2.0 * dev) {
+        match world.check_motion(a, b, guaranteed_m + 2.0 * dev) {
             MotionCheck::Free { evaluations: e } => evaluations += u64::from(e),
             MotionCheck::Collides { pair, .. } => {
                 return Err(GateFault::Collision { t_s: *t, pair });

@@ -4,9 +4,11 @@
 //! time-parameterised trajectories, and the last safety gate every trajectory passes.
 
 pub mod cell_roadmap;
+mod error;
 pub mod gate;
 pub mod plan;
 pub mod planner;
+pub mod precomputed;
 pub mod prm;
 pub mod problem;
 pub mod queries;
@@ -18,6 +20,7 @@ pub mod time_model;
 pub mod trajectory;
 pub mod validity;
 
+pub use error::MotionError;
 pub use gate::{GateFault, GateReport, check_trajectory};
 pub use plan::{MotionPlan, PlanBudget, plan_motion};
 pub use planner::{Planner, SpaceInformation};

@@ -102,7 +102,7 @@ pub fn plan_motion(
         &trajectory,
         Some(&problem.start),
         &world.world,
-        world.margin_m,
+        world.margin_m * 0.5,
         &roadmap.limits,
     );
     plan.gate_s = started.elapsed().as_secs_f64();

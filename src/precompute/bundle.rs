@@ -22,6 +22,8 @@ use super::BundleError;
 use crate::config::digest_hex;
 use crate::geometry::StablePose;
 use crate::grasp::{GraspPlan, PickStatistics};
+use crate::motion::Roadmap;
+use crate::motion::precomputed::PrecomputeReport;
 
 /// The file signature.
 pub const BUNDLE_SIGNATURE: &[u8; 16] = b"PICKCELL BUNDLE\n";
@@ -62,6 +64,11 @@ pub struct BundleContent {
     pub grasp_checks: Vec<GraspCheck>,
     /// Pickability over random drops (5.4, the paper's Table IV).
     pub pick_statistics: PickStatistics,
+    /// The PRM roadmap (paper 5.6) with its build parameters and edge verdicts per world,
+    /// extended with the precomputed paths.
+    pub roadmap: Roadmap,
+    /// What the path precomputation added, and the fixed paths stored whole.
+    pub precomputed: PrecomputeReport,
     pub times: StageTimes,
 }
 
@@ -263,11 +270,12 @@ fn decode_content(
             reason: "the content does not match its checksum".into(),
         });
     }
-    let content: BundleContent =
+    let mut content: BundleContent =
         postcard::from_bytes(content).map_err(|e| BundleError::Corrupt {
             path: name.to_string(),
             reason: format!("undecodable content: {e}"),
         })?;
+    content.roadmap.reindex();
     Ok(CellBundle {
         cell_digest: header.cell_digest,
         content,

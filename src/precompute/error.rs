@@ -42,4 +42,6 @@ pub enum BundleError {
     Corrupt { path: String, reason: String },
     #[error("precomputing the grasps: {0}")]
     Grasp(#[from] GraspError),
+    #[error("precomputing the roadmap: {0}")]
+    Motion(#[from] crate::motion::MotionError),
 }

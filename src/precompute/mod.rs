@@ -15,12 +15,19 @@ pub use error::BundleError;
 
 use crate::cell::Cell;
 use crate::grasp::{Analyser, DropParams, GraspPlan, drop_statistics, validate_plan};
+use crate::motion::PrmParams;
+use crate::motion::cell_roadmap::build_roadmap;
+use crate::motion::precomputed::{PrecomputeGrid, extend_roadmap};
 
 /// Settings of a precompute run that are not part of the cell file.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PrecomputeParams {
     /// The random drops of the pickability statistics.
     pub drops: DropParams,
+    /// The roadmap.
+    pub roadmap: PrmParams,
+    /// The part places of the precomputed paths.
+    pub grid: PrecomputeGrid,
 }
 
 /// Progress of a precompute run: the stage's name, steps done, steps in all.
@@ -72,6 +79,20 @@ pub fn precompute(
         "pickability statistics"
     );
 
+    let mut roadmap = build_roadmap(cell, &plans, &params.roadmap, &mut |s, d, t| {
+        progress(s, d, t)
+    })?;
+    lap("roadmap", &mut times);
+    let precomputed = extend_roadmap(cell, &plans, &mut roadmap, &params.grid, progress)?;
+    lap("precomputed paths", &mut times);
+    tracing::info!(
+        nodes = roadmap.nodes.len(),
+        edges = roadmap.edges.len(),
+        paths = precomputed.paths_added,
+        failed = precomputed.paths_failed,
+        "roadmap"
+    );
+
     Ok(CellBundle {
         cell_digest: cell.digest,
         content: BundleContent {
@@ -80,6 +101,8 @@ pub fn precompute(
             grasp_plans: plans,
             grasp_checks,
             pick_statistics,
+            roadmap,
+            precomputed,
             times,
         },
     })
