@@ -101,3 +101,14 @@ image_capture_pose: { xyz_m: [0.615, 0.15, 0.66], rpy_deg: [180.0, 0.0, 0.0] }
 
 safety_distance_mm: 4.0
 contact_clearance_mm: 0.5   # fingers vs table at GP, vs fixture at PP
+
+# Reference database of silhouettes (paper 5.2): every stable pose rendered from the ICP over
+# a grid of positions and yaws. The steps come from `pickcell reference-db --study` (see
+# README, "Reference database").
+reference_db:
+  position_step_mm: 40.0
+  yaw_step_deg: 2.0
+  wall_margin_mm: 20.0          # no entries nearer the walls (such parts are obstacles)
+  feature_resolution_mm: 0.02   # pixel of the top view the holes and axes are measured in
+  lookup_box_slack_px: 4.0      # added to the measured half-cell change of the box size
+  lookup_centre_slack_px: 4.0   # added to the measured half-cell distance in the image

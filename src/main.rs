@@ -47,6 +47,26 @@ enum Command {
         #[arg(long)]
         png: Option<PathBuf>,
     },
+    /// Build the reference database of silhouettes (paper 5.2) for a cell's part: every stable
+    /// pose over the cell's `reference_db` grid of positions and yaws, seen from the image
+    /// capture pose. Prints progress, then a summary: poses, entries, bytes, build time, the
+    /// localisation features of each pose.
+    ReferenceDb {
+        /// A cell YAML file (the embedded default cell when none is given).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Also draw a contact sheet of the silhouettes into this PNG.
+        #[arg(long)]
+        sheet: Option<PathBuf>,
+        /// Instead of building, measure how the silhouette changes with the position and yaw
+        /// steps, the nearest-entry deviation of the cell's grid, and how far apart the poses
+        /// are (how the default steps were chosen).
+        #[arg(long)]
+        study: bool,
+        /// Random poses per measurement of the study.
+        #[arg(long, default_value_t = 40)]
+        samples: usize,
+    },
 }
 
 fn main() -> ExitCode {
@@ -95,7 +115,180 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             json,
             png,
         } => stable_poses(&mesh, scale, json, png.as_deref()),
+        Command::ReferenceDb {
+            config,
+            sheet,
+            study,
+            samples,
+        } => reference_db(config, sheet.as_deref(), study, samples),
     }
+}
+
+fn reference_db(
+    config: Option<PathBuf>,
+    sheet: Option<&std::path::Path>,
+    study: bool,
+    samples: usize,
+) -> anyhow::Result<ExitCode> {
+    use pickcell::vision::reference::ReferenceDb;
+    let cell = load(config).context("the cell could not be loaded")?;
+    if study {
+        reference_study(&cell, samples)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut shown = 0;
+    let db = ReferenceDb::for_cell(&cell, |done, total| {
+        // about every 5%, and the end
+        let pct = done * 100 / total.max(1);
+        if pct >= shown + 5 || done == total {
+            shown = pct;
+            eprintln!("reference-db: {done}/{total} entries ({pct}%)");
+        }
+    })
+    .context("the reference database could not be built")?;
+    print!("{}", reference_summary(&cell.file.name, &db));
+    if let Some(out) = sheet {
+        pickcell::pictures::reference_sheet::draw_reference_sheet(&db)
+            .save(out)
+            .with_context(|| format!("{}: cannot write the picture", out.display()))?;
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn reference_summary(name: &str, db: &pickcell::vision::reference::ReferenceDb) -> String {
+    use std::fmt::Write;
+    let g = &db.grid;
+    let step = |v: &[f64]| if v.len() > 1 { v[1] - v[0] } else { 0.0 };
+    let mut s = String::new();
+    let bytes = db.heap_bytes();
+    let empty = db.entries.iter().filter(|e| e.silhouette.area_px == 0).count();
+    let cut = db.entries.iter().filter(|e| e.silhouette.touches_border).count();
+    let _ = writeln!(s, "reference database of `{name}`");
+    let _ = writeln!(
+        s,
+        "grid: {} x {} positions {:.1} mm apart, {} yaws {:.3} deg apart, {:.1} mm from the walls",
+        g.xs_m.len(),
+        g.ys_m.len(),
+        step(&g.xs_m).max(step(&g.ys_m)) * 1e3,
+        g.yaws_rad.len(),
+        step(&g.yaws_rad).to_degrees(),
+        db.spec.wall_margin_mm
+    );
+    let _ = writeln!(
+        s,
+        "poses: {}, entries: {} ({empty} empty, {cut} touching the image border)",
+        db.poses.len(),
+        db.entries.len()
+    );
+    let _ = writeln!(s, "bytes: {bytes} ({:.1} MiB)", bytes as f64 / 1048576.0);
+    let _ = writeln!(s, "build time: {:.2} s", db.build_s);
+    let _ = writeln!(
+        s,
+        "lookup tolerance: centre {:.1} px, box {:.1} px",
+        db.tolerance.centre_px, db.tolerance.box_px
+    );
+    let _ = writeln!(s, "features per pose (part frame, mm):");
+    for (i, p) in db.poses.iter().enumerate() {
+        let f = &p.features;
+        let a = &f.axis;
+        let _ = writeln!(
+            s,
+            "  #{i} p={:.3}: area {:.1} mm2, {} hole(s); axis ({:+.3}, {:+.3}, {:+.3}) elongation {:.2} sign {:?}",
+            p.probability,
+            f.area_m2 * 1e6,
+            f.holes.len(),
+            a.direction_part[0],
+            a.direction_part[1],
+            a.direction_part[2],
+            a.elongation,
+            a.sign
+        );
+        for h in &f.holes {
+            let c = h.centre_part_m.map(|v| v * 1e3);
+            let _ = writeln!(
+                s,
+                "      hole r {:.3} at ({:.3}, {:.3}, {:.3}), rim {:.3} above the table, roundness {:.3}",
+                h.radius_m * 1e3,
+                c[0],
+                c[1],
+                c[2],
+                h.height_m * 1e3,
+                h.roundness
+            );
+        }
+    }
+    s
+}
+
+fn reference_study(cell: &Cell, samples: usize) -> anyhow::Result<()> {
+    use pickcell::vision::PinholeCamera;
+    use pickcell::vision::reference::study::{
+        Stats, nearest_entry_deviation, neighbour_deviation, pose_separation,
+    };
+    use pickcell::vision::reference::{Grid, cell_inputs, cell_stable_poses};
+    use pickcell::vision::render::Renderer;
+    let poses = cell_stable_poses(cell)?;
+    let renderer = Renderer::new(&PinholeCamera::from_spec(&cell.file.camera));
+    let inputs = cell_inputs(cell, &renderer, &poses);
+    let spec = &cell.file.reference_db;
+    let grid = Grid::new(spec, cell.file.light_table.inner_size_mm)?;
+    let worst = |v: &[Stats]| {
+        let (mean, mut p95, mut max) = (
+            v.iter().map(|s| s.mean).sum::<f64>() / v.len().max(1) as f64,
+            (0.0, 0),
+            (0.0, 0),
+        );
+        for (i, s) in v.iter().enumerate() {
+            if s.p95 > p95.0 {
+                p95 = (s.p95, i);
+            }
+            if s.max > max.0 {
+                max = (s.max, i);
+            }
+        }
+        format!(
+            "{:>6.2}% {:>6.2}% (#{}) {:>6.2}% (#{})",
+            100.0 * mean,
+            100.0 * p95.0,
+            p95.1,
+            100.0 * max.0,
+            max.1
+        )
+    };
+    println!(
+        "{} stable poses, {samples} random poses each; deviation = XOR / area after aligning centroids",
+        poses.len()
+    );
+    println!("{:<24} {:>7} {:>12} {:>12}", "neighbour step", "mean", "p95 (pose)", "max (pose)");
+    for mm in [2.5, 5.0, 10.0, 20.0, 40.0, 80.0] {
+        let v = neighbour_deviation(&inputs, &grid, mm * 1e-3, 0.0, samples);
+        println!("{:<24} {}", format!("position {mm} mm"), worst(&v));
+    }
+    for deg in [0.25, 0.5, 1.0, 2.0, 4.0, 8.0] {
+        let v = neighbour_deviation(&inputs, &grid, 0.0, f64::to_radians(deg), samples);
+        println!("{:<24} {}", format!("yaw {deg} deg"), worst(&v));
+    }
+    let near = nearest_entry_deviation(&inputs, &grid, samples);
+    println!(
+        "nearest entry of the cell's grid ({} mm, {} deg):",
+        spec.position_step_mm, spec.yaw_step_deg
+    );
+    let sep = pose_separation(&inputs, &grid, 0.5f64.to_radians(), samples.div_ceil(4));
+    println!("{:>5} {:>24} {:>36}", "pose", "nearest entry mean/p95/max", "separation from other poses min/mean (closest)");
+    for (i, (n, (s, o))) in near.iter().zip(&sep).enumerate() {
+        println!(
+            "{:>5} {:>7.2}% {:>6.2}% {:>6.2}%   {:>7.2}% {:>7.2}% (#{})",
+            format!("#{i}"),
+            100.0 * n.mean,
+            100.0 * n.p95,
+            100.0 * n.max,
+            100.0 * s.min,
+            100.0 * s.mean,
+            o.map_or("-".to_string(), |o| o.to_string())
+        );
+    }
+    Ok(())
 }
 
 fn stable_poses(

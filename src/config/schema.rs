@@ -43,6 +43,9 @@ pub struct CellFile {
     /// must come closer to the table or the fixture than the safety distance.
     #[serde(default = "default_contact_clearance_mm")]
     pub contact_clearance_mm: f64,
+    /// Grid and tolerances of the reference database of silhouettes (paper 5.2).
+    #[serde(default)]
+    pub reference_db: ReferenceDbSpec,
 }
 
 fn default_contact_clearance_mm() -> f64 {
@@ -230,4 +233,43 @@ pub struct GraspSpec {
     pub pick_retreat_mm: [f64; 3],
     /// Near-placing pose PP*: PP moved by this vector, in the fixture frame.
     pub place_retreat_mm: [f64; 3],
+}
+
+/// The reference database of silhouettes (paper 5.2): every stable pose rendered over a grid
+/// of positions on the table and yaws about the vertical, from the image capture pose.
+/// `pickcell reference-db --study` measures how the silhouette changes with each step, which
+/// is how the defaults were chosen (see `vision::reference`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceDbSpec {
+    /// Spacing of the grid of positions on the table, along x and y of the table frame.
+    pub position_step_mm: f64,
+    /// Spacing of the yaws; rounded down so that a whole number of steps makes a turn.
+    pub yaw_step_deg: f64,
+    /// No entry is placed closer than this to the inner side of a wall (parts that close
+    /// are treated as obstacles, paper 6.1, and the walls would hide parts of them).
+    pub wall_margin_mm: f64,
+    /// Pixel size of the orthographic top view from which the localisation features (holes,
+    /// principal axis) are measured.
+    pub feature_resolution_mm: f64,
+    /// Lookup: added to the half-cell change of the bounding-box width and height (measured
+    /// between neighbouring entries) within which a blob's box must match an entry's.
+    pub lookup_box_slack_px: f64,
+    /// Lookup: added to the half-cell distance (measured in the image) within which a blob's
+    /// centre must lie of an entry's.
+    pub lookup_centre_slack_px: f64,
+}
+
+impl Default for ReferenceDbSpec {
+    /// The values of the default cell (config/default_cell.yaml).
+    fn default() -> Self {
+        ReferenceDbSpec {
+            position_step_mm: 40.0,
+            yaw_step_deg: 2.0,
+            wall_margin_mm: 20.0,
+            feature_resolution_mm: 0.02,
+            lookup_box_slack_px: 4.0,
+            lookup_centre_slack_px: 4.0,
+        }
+    }
 }

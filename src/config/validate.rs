@@ -5,12 +5,16 @@
 use std::collections::BTreeSet;
 
 use super::error::Problem;
-use super::schema::{BoxSpec, CellFile, PoseSpec};
+use super::schema::{BoxSpec, CellFile, PoseSpec, ReferenceDbSpec};
 
 /// Revolute limits beyond this are almost certainly degrees typed into a `_rad` key.
 const MAX_PLAUSIBLE_JOINT_RAD: f64 = 4.0 * std::f64::consts::PI;
 /// Anything in the cell lies within this distance of the robot base.
 const MAX_PLAUSIBLE_CELL_M: f64 = 10.0;
+/// The most reference-database entries (positions x yaws) one stable pose may have: at
+/// about 1 KB and 60 us each for the ring terminal, 200 000 entries are 200 MB and 12 s per
+/// pose, beyond which a finer grid buys nothing (see `vision::reference`).
+pub const MAX_REFERENCE_ENTRIES_PER_POSE: usize = 200_000;
 
 struct Checker {
     problems: Vec<Problem>,
@@ -136,6 +140,7 @@ pub fn check_values(cell: &CellFile) -> Vec<Problem> {
 
     check_part(&mut c, cell);
     check_grasps(&mut c, cell);
+    check_reference_db(&mut c, cell);
     c.pose("image_capture_pose", &cell.image_capture_pose);
 
     let s = cell.safety_distance_mm;
@@ -381,5 +386,98 @@ fn check_grasps(c: &mut Checker, cell: &CellFile) {
                 );
             }
         }
+    }
+}
+
+/// The reference grid on a table of `inner_size_mm`: positions along x, along y, and yaws per
+/// turn. Positions are centred on the table, `position_step_mm` apart, and keep
+/// `wall_margin_mm` from the walls; yaws are `360 / n` degrees apart with the smallest `n`
+/// that makes the step no coarser than `yaw_step_deg`. `None` when the values make no grid
+/// (non-finite, not positive, no room inside the margin).
+pub fn reference_grid_counts(
+    spec: &ReferenceDbSpec,
+    inner_size_mm: [f64; 2],
+) -> Option<[usize; 3]> {
+    let (step, yaw) = (spec.position_step_mm, spec.yaw_step_deg);
+    if !(step.is_finite() && step > 0.0 && yaw.is_finite() && yaw > 0.0) {
+        return None;
+    }
+    let along = |size: f64| {
+        let usable = size - 2.0 * spec.wall_margin_mm;
+        // 1e-9: a step that divides the usable length exactly gives both ends
+        (usable.is_finite() && usable >= 0.0).then(|| (usable / step + 1e-9).floor() + 1.0)
+    };
+    let (nx, ny) = (along(inner_size_mm[0])?, along(inner_size_mm[1])?);
+    let nyaw = (360.0 / yaw - 1e-9).ceil().max(1.0);
+    // as f64 first: a tiny step must not overflow the product
+    let limit = 1e12;
+    (nx * ny * nyaw <= limit).then_some([nx as usize, ny as usize, nyaw as usize])
+}
+
+fn check_reference_db(c: &mut Checker, cell: &CellFile) {
+    let r = &cell.reference_db;
+    c.length_mm("reference_db.position_step_mm", r.position_step_mm, 0.1);
+    let y = r.yaw_step_deg;
+    if c.finite("reference_db.yaw_step_deg", y) && !(y > 0.0 && y <= 90.0) {
+        c.fail(
+            "reference_db.yaw_step_deg",
+            format!("{y} deg must lie in (0, 90]"),
+        );
+    } else if y > 0.0 && y < 0.01 {
+        c.fail(
+            "reference_db.yaw_step_deg",
+            format!("{y} deg is implausibly small (did you give radians?)"),
+        );
+    }
+    let m = r.wall_margin_mm;
+    if c.finite("reference_db.wall_margin_mm", m) && m < 0.0 {
+        c.fail("reference_db.wall_margin_mm", format!("{m} mm must be >= 0"));
+    }
+    let inner = cell.light_table.inner_size_mm;
+    if m >= 0.0 && inner.iter().all(|v| v.is_finite()) && 2.0 * m >= inner[0].min(inner[1]) {
+        c.fail(
+            "reference_db.wall_margin_mm",
+            format!("{m} mm on each side leaves no room on the {inner:?} mm table"),
+        );
+    }
+    c.length_mm(
+        "reference_db.feature_resolution_mm",
+        r.feature_resolution_mm,
+        0.001,
+    );
+    if r.feature_resolution_mm > 1.0 {
+        c.fail(
+            "reference_db.feature_resolution_mm",
+            format!(
+                "{} mm is too coarse to measure holes and axes (at most 1 mm)",
+                r.feature_resolution_mm
+            ),
+        );
+    }
+    for (key, v) in [
+        ("reference_db.lookup_box_slack_px", r.lookup_box_slack_px),
+        ("reference_db.lookup_centre_slack_px", r.lookup_centre_slack_px),
+    ] {
+        if c.finite(key, v) && v < 0.0 {
+            c.fail(key, format!("{v} px must be >= 0"));
+        }
+    }
+    if c.problems.iter().any(|p| p.key.starts_with("reference_db")) {
+        return;
+    }
+    match reference_grid_counts(r, inner) {
+        Some([nx, ny, nyaw]) if nx * ny * nyaw <= MAX_REFERENCE_ENTRIES_PER_POSE => {}
+        Some([nx, ny, nyaw]) => c.fail(
+            "reference_db",
+            format!(
+                "{nx} x {ny} positions x {nyaw} yaws = {} entries per stable pose, more than \
+                 {MAX_REFERENCE_ENTRIES_PER_POSE}: make position_step_mm or yaw_step_deg coarser",
+                nx * ny * nyaw
+            ),
+        ),
+        None => c.fail(
+            "reference_db",
+            "position_step_mm, yaw_step_deg and wall_margin_mm make no grid",
+        ),
     }
 }

@@ -2,6 +2,7 @@
 //! and the pictures built on it (the stable poses of a part, like the paper's Figure 5).
 
 mod raster;
+pub mod reference_sheet;
 pub mod stable_poses;
 
 pub use raster::Canvas;

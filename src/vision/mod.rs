@@ -2,6 +2,7 @@
 //! the perception pipeline (paper 6.1).
 
 pub mod camera;
+pub mod reference;
 pub mod render;
 
 pub use camera::PinholeCamera;

@@ -147,6 +147,31 @@ impl LabelImage {
     }
 }
 
+/// One part drawn alone by [`Renderer::render_part`]: a window of the image, `width` x
+/// `height` pixels from pixel `(u0, v0)`, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartMask {
+    pub u0: u32,
+    pub v0: u32,
+    pub width: u32,
+    pub height: u32,
+    /// Whether the ray through the pixel's centre hits the part.
+    pub hit: Vec<bool>,
+    /// Optical depth (metres) of the nearest hit; infinite where there is none.
+    pub depth: Vec<f32>,
+}
+
+impl PartMask {
+    /// Whether image pixel `(u, v)` sees the part (false outside the window).
+    pub fn hit_at(&self, u: u32, v: u32) -> bool {
+        u >= self.u0
+            && v >= self.v0
+            && u - self.u0 < self.width
+            && v - self.v0 < self.height
+            && self.hit[((v - self.v0) * self.width + (u - self.u0)) as usize]
+    }
+}
+
 /// The per-camera state reused across frames: the undistorted ray of every pixel centre.
 #[derive(Debug, Clone)]
 pub struct Renderer {
@@ -259,16 +284,65 @@ impl Renderer {
         let bg = Background::new(scene);
         self.background(&bg, img);
         let t_camera_base = scene.t_base_camera.inverse();
+        let (w, h) = (self.camera.width_px as usize, self.camera.height_px as usize);
+        if w == 0 || h == 0 {
+            return;
+        }
+        let mut target = raster::Target {
+            labels: &mut img.labels,
+            depth: &mut img.depth,
+            win: [0, w - 1, 0, h - 1],
+            bg: Some(&bg),
+        };
         for (i, (mesh, t_base_part)) in scene.parts.iter().enumerate().take(MAX_PARTS) {
             raster::draw_part(
                 self,
-                &bg,
-                img,
+                &mut target,
                 mesh,
                 &(t_camera_base * t_base_part),
                 1 + i as u16,
             );
         }
+    }
+
+    /// One part alone (no table, walls or markers), drawn only within the pixel box that
+    /// holds every pixel whose ray may hit one of its triangles (the same per-triangle bounds
+    /// as a whole frame uses, so the pixels are exactly those [`Self::render_mask`] labels
+    /// with this part when nothing hides it). Cost scales with the part's size in the image,
+    /// not with the frame: this is what makes thousands of reference silhouettes cheap.
+    /// `None` when no pixel can see the part (behind the camera, out of view, bad input).
+    pub fn render_part(&self, mesh: &TriMesh, t_camera_part: &Isometry3<f64>) -> Option<PartMask> {
+        let verts = raster::camera_vertices(mesh, t_camera_part)?;
+        let mut tris = Vec::with_capacity(mesh.triangles.len());
+        let mut b = [usize::MAX, 0, usize::MAX, 0];
+        raster::for_each_triangle(self, mesh, &verts, |t, c| {
+            raster::candidate_boxes(self, &c, |[u0, u1, v0, v1]| {
+                b = [b[0].min(u0), b[1].max(u1), b[2].min(v0), b[3].max(v1)];
+            });
+            tris.push((t, c));
+        });
+        if b[0] > b[1] || b[2] > b[3] {
+            return None;
+        }
+        let n = (b[1] - b[0] + 1) * (b[3] - b[2] + 1);
+        let (mut labels, mut depth) = (vec![0u16; n], vec![f32::INFINITY; n]);
+        let mut target = raster::Target {
+            labels: &mut labels,
+            depth: &mut depth,
+            win: b,
+            bg: None,
+        };
+        for (t, c) in &tris {
+            raster::fill(self, &mut target, t, c, 1);
+        }
+        Some(PartMask {
+            u0: b[0] as u32,
+            v0: b[2] as u32,
+            width: (b[1] - b[0] + 1) as u32,
+            height: (b[3] - b[2] + 1) as u32,
+            hit: labels.iter().map(|&l| l != 0).collect(),
+            depth,
+        })
     }
 
     /// The mono8 image (row-major, `width * height`) of a scene.
