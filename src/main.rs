@@ -66,6 +66,10 @@ enum Command {
         /// Random poses per measurement of the study.
         #[arg(long, default_value_t = 40)]
         samples: usize,
+        /// With --study: only the nearest-entry deviation of the cell's grid (to compare
+        /// grids quickly).
+        #[arg(long)]
+        nearest_only: bool,
     },
 }
 
@@ -120,7 +124,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             sheet,
             study,
             samples,
-        } => reference_db(config, sheet.as_deref(), study, samples),
+            nearest_only,
+        } => reference_db(config, sheet.as_deref(), study, samples, nearest_only),
     }
 }
 
@@ -129,11 +134,12 @@ fn reference_db(
     sheet: Option<&std::path::Path>,
     study: bool,
     samples: usize,
+    nearest_only: bool,
 ) -> anyhow::Result<ExitCode> {
     use pickcell::vision::reference::ReferenceDb;
     let cell = load(config).context("the cell could not be loaded")?;
     if study {
-        reference_study(&cell, samples)?;
+        reference_study(&cell, samples, nearest_only)?;
         return Ok(ExitCode::SUCCESS);
     }
     let mut shown = 0;
@@ -162,8 +168,16 @@ fn reference_summary(name: &str, db: &pickcell::vision::reference::ReferenceDb) 
     let step = |v: &[f64]| if v.len() > 1 { v[1] - v[0] } else { 0.0 };
     let mut s = String::new();
     let bytes = db.heap_bytes();
-    let empty = db.entries.iter().filter(|e| e.silhouette.area_px == 0).count();
-    let cut = db.entries.iter().filter(|e| e.silhouette.touches_border).count();
+    let empty = db
+        .entries
+        .iter()
+        .filter(|e| e.silhouette.area_px == 0)
+        .count();
+    let cut = db
+        .entries
+        .iter()
+        .filter(|e| e.silhouette.touches_border)
+        .count();
     let _ = writeln!(s, "reference database of `{name}`");
     let _ = writeln!(
         s,
@@ -221,7 +235,7 @@ fn reference_summary(name: &str, db: &pickcell::vision::reference::ReferenceDb) 
     s
 }
 
-fn reference_study(cell: &Cell, samples: usize) -> anyhow::Result<()> {
+fn reference_study(cell: &Cell, samples: usize, nearest_only: bool) -> anyhow::Result<()> {
     use pickcell::vision::PinholeCamera;
     use pickcell::vision::reference::study::{
         Stats, nearest_entry_deviation, neighbour_deviation, pose_separation,
@@ -260,8 +274,29 @@ fn reference_study(cell: &Cell, samples: usize) -> anyhow::Result<()> {
         "{} stable poses, {samples} random poses each; deviation = XOR / area after aligning centroids",
         poses.len()
     );
-    println!("{:<24} {:>7} {:>12} {:>12}", "neighbour step", "mean", "p95 (pose)", "max (pose)");
-    for mm in [2.5, 5.0, 10.0, 20.0, 40.0, 80.0] {
+    let near = nearest_entry_deviation(&inputs, &grid, samples);
+    if nearest_only {
+        println!(
+            "nearest entry of the cell's grid ({} mm, {} deg): {}",
+            spec.position_step_mm,
+            spec.yaw_step_deg,
+            worst(&near)
+        );
+        for (i, n) in near.iter().enumerate() {
+            println!(
+                "  #{i} mean {:.2}% p95 {:.2}% max {:.2}%",
+                100.0 * n.mean,
+                100.0 * n.p95,
+                100.0 * n.max
+            );
+        }
+        return Ok(());
+    }
+    println!(
+        "{:<24} {:>7} {:>12} {:>12}",
+        "neighbour step", "mean", "p95 (pose)", "max (pose)"
+    );
+    for mm in [0.125, 0.25, 2.5, 5.0, 10.0, 20.0, 40.0, 80.0] {
         let v = neighbour_deviation(&inputs, &grid, mm * 1e-3, 0.0, samples);
         println!("{:<24} {}", format!("position {mm} mm"), worst(&v));
     }
@@ -269,13 +304,15 @@ fn reference_study(cell: &Cell, samples: usize) -> anyhow::Result<()> {
         let v = neighbour_deviation(&inputs, &grid, 0.0, f64::to_radians(deg), samples);
         println!("{:<24} {}", format!("yaw {deg} deg"), worst(&v));
     }
-    let near = nearest_entry_deviation(&inputs, &grid, samples);
     println!(
         "nearest entry of the cell's grid ({} mm, {} deg):",
         spec.position_step_mm, spec.yaw_step_deg
     );
     let sep = pose_separation(&inputs, &grid, 0.5f64.to_radians(), samples.div_ceil(4));
-    println!("{:>5} {:>24} {:>36}", "pose", "nearest entry mean/p95/max", "separation from other poses min/mean (closest)");
+    println!(
+        "{:>5} {:>24} {:>36}",
+        "pose", "nearest entry mean/p95/max", "separation from other poses min/mean (closest)"
+    );
     for (i, (n, (s, o))) in near.iter().zip(&sep).enumerate() {
         println!(
             "{:>5} {:>7.2}% {:>6.2}% {:>6.2}%   {:>7.2}% {:>7.2}% (#{})",

@@ -431,7 +431,10 @@ fn check_reference_db(c: &mut Checker, cell: &CellFile) {
     }
     let m = r.wall_margin_mm;
     if c.finite("reference_db.wall_margin_mm", m) && m < 0.0 {
-        c.fail("reference_db.wall_margin_mm", format!("{m} mm must be >= 0"));
+        c.fail(
+            "reference_db.wall_margin_mm",
+            format!("{m} mm must be >= 0"),
+        );
     }
     let inner = cell.light_table.inner_size_mm;
     if m >= 0.0 && inner.iter().all(|v| v.is_finite()) && 2.0 * m >= inner[0].min(inner[1]) {
@@ -456,7 +459,10 @@ fn check_reference_db(c: &mut Checker, cell: &CellFile) {
     }
     for (key, v) in [
         ("reference_db.lookup_box_slack_px", r.lookup_box_slack_px),
-        ("reference_db.lookup_centre_slack_px", r.lookup_centre_slack_px),
+        (
+            "reference_db.lookup_centre_slack_px",
+            r.lookup_centre_slack_px,
+        ),
     ] {
         if c.finite(key, v) && v < 0.0 {
             c.fail(key, format!("{v} px must be >= 0"));

@@ -284,7 +284,10 @@ impl Renderer {
         let bg = Background::new(scene);
         self.background(&bg, img);
         let t_camera_base = scene.t_base_camera.inverse();
-        let (w, h) = (self.camera.width_px as usize, self.camera.height_px as usize);
+        let (w, h) = (
+            self.camera.width_px as usize,
+            self.camera.height_px as usize,
+        );
         if w == 0 || h == 0 {
             return;
         }

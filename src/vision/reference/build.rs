@@ -1,6 +1,8 @@
 //! Building the database: render every entry, measure the lookup tolerances from the
 //! neighbours, compute each pose's features.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc;
 use std::time::Instant;
 
 use nalgebra::Isometry3;
@@ -51,34 +53,21 @@ pub(super) fn build(
             && t.rotation.coords.iter().all(|v| v.is_finite())
     };
     if !finite(&inputs.t_base_camera) || !finite(&inputs.t_base_table) {
-        return Err(ReferenceError::Input("a non-finite camera or table pose".into()));
+        return Err(ReferenceError::Input(
+            "a non-finite camera or table pose".into(),
+        ));
     }
     if inputs.mesh.triangles.is_empty() || inputs.poses.is_empty() {
-        return Err(ReferenceError::Input("no part mesh or no stable pose".into()));
+        return Err(ReferenceError::Input(
+            "no part mesh or no stable pose".into(),
+        ));
     }
     if inputs.poses.len() > usize::from(u16::MAX) {
         return Err(ReferenceError::Input("more stable poses than 65535".into()));
     }
     let grid = Grid::new(spec, inputs.inner_size_mm)?;
     let sil = inputs.silhouettes();
-    let total = grid.len_per_pose() * inputs.poses.len();
-    let mut entries = Vec::with_capacity(total);
-    for pose in 0..inputs.poses.len() {
-        for &x in &grid.xs_m {
-            for &y in &grid.ys_m {
-                for &yaw in &grid.yaws_rad {
-                    entries.push(ReferenceEntry {
-                        pose: pose as u16,
-                        x_m: x,
-                        y_m: y,
-                        yaw_rad: yaw,
-                        silhouette: sil.render(pose, x, y, yaw),
-                    });
-                    progress(entries.len(), total);
-                }
-            }
-        }
-    }
+    let entries = render_entries(&sil, &grid, inputs.poses.len(), &mut progress);
     let render_s = start.elapsed().as_secs_f64();
     let tolerance = measured_tolerance(&grid, &entries, inputs.poses.len(), spec);
     let poses = inputs
@@ -110,7 +99,11 @@ pub(super) fn build(
         tolerance,
         build_s: start.elapsed().as_secs_f64(),
     };
-    let empty = db.entries.iter().filter(|e| e.silhouette.area_px == 0).count();
+    let empty = db
+        .entries
+        .iter()
+        .filter(|e| e.silhouette.area_px == 0)
+        .count();
     let cut = db
         .entries
         .iter()
@@ -134,10 +127,68 @@ pub(super) fn build(
     Ok(db)
 }
 
+/// Every entry, pose-major then x, y, yaw. The rows of one pose and x are jobs shared out to
+/// one thread per core; this thread collects them in order and reports progress.
+fn render_entries(
+    sil: &SilhouetteRenderer,
+    grid: &Grid,
+    n_poses: usize,
+    progress: &mut impl FnMut(usize, usize),
+) -> Vec<ReferenceEntry> {
+    let nx = grid.xs_m.len();
+    let jobs = n_poses * nx;
+    let per_job = grid.ys_m.len() * grid.yaws_rad.len();
+    let total = jobs * per_job;
+    let job = |j: usize| {
+        let (pose, x) = (j / nx, grid.xs_m[j % nx]);
+        let mut out = Vec::with_capacity(per_job);
+        for &y in &grid.ys_m {
+            for &yaw in &grid.yaws_rad {
+                out.push(ReferenceEntry {
+                    pose: pose as u16,
+                    x_m: x,
+                    y_m: y,
+                    yaw_rad: yaw,
+                    silhouette: sil.render(pose, x, y, yaw),
+                });
+            }
+        }
+        out
+    };
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(jobs.max(1));
+    let mut done: Vec<Option<Vec<ReferenceEntry>>> = (0..jobs).map(|_| None).collect();
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        let (tx, rx) = mpsc::channel();
+        for _ in 0..threads {
+            let tx = tx.clone();
+            let (next, job) = (&next, &job);
+            scope.spawn(move || {
+                loop {
+                    let j = next.fetch_add(1, Ordering::Relaxed);
+                    if j >= jobs || tx.send((j, job(j))).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let mut n = 0;
+        for (j, rows) in rx {
+            n += rows.len();
+            done[j] = Some(rows);
+            progress(n, total);
+        }
+    });
+    done.into_iter().flatten().flatten().collect()
+}
+
 /// The lookup tolerances: how far the centroid and the box size of a part can be from those
-/// of the nearest entry, bounded by half the change to the next entry along x, y and yaw
-/// (the nearest entry is at most half a step away on each), the maximum over all entries,
-/// plus the configured slack for what the grid does not model (segmentation, noise).
+/// of the nearest entry: half the change to the next entry along x, y and yaw (the nearest
+/// entry is at most half a step away on each) added in quadrature, the maximum over all
+/// entries, plus the configured slack for what the grid does not model (segmentation, noise).
 fn measured_tolerance(
     grid: &Grid,
     entries: &[ReferenceEntry],
@@ -161,21 +212,22 @@ fn measured_tolerance(
                     if iy + 1 < ny {
                         neighbours.push(grid.index(pose, ix, iy + 1, k));
                     }
+                    // half-steps along x, y and yaw move the image nearly orthogonally:
+                    // their changes add in quadrature
                     let (mut c, mut w, mut h) = (0.0, 0.0, 0.0);
                     for n in neighbours {
                         let o = &entries[n].silhouette;
                         if o.area_px == 0 {
                             continue;
                         }
-                        c += 0.5
+                        c += 0.25
                             * ((o.centre_px[0] - e.centre_px[0]).powi(2)
-                                + (o.centre_px[1] - e.centre_px[1]).powi(2))
-                            .sqrt();
-                        w += 0.5 * (f64::from(o.bbox.width) - f64::from(e.bbox.width)).abs();
-                        h += 0.5 * (f64::from(o.bbox.height) - f64::from(e.bbox.height)).abs();
+                                + (o.centre_px[1] - e.centre_px[1]).powi(2));
+                        w += 0.25 * (f64::from(o.bbox.width) - f64::from(e.bbox.width)).powi(2);
+                        h += 0.25 * (f64::from(o.bbox.height) - f64::from(e.bbox.height)).powi(2);
                     }
-                    centre = centre.max(c);
-                    size = size.max(w).max(h);
+                    centre = centre.max(c.sqrt());
+                    size = size.max(w.sqrt()).max(h.sqrt());
                 }
             }
         }

@@ -191,10 +191,12 @@ fn top_view(
             "the part mesh is empty or its posed vertices are not finite".into(),
         ));
     }
-    let lo = verts.iter().fold([f64::INFINITY; 2], |a, v| [a[0].min(v.x), a[1].min(v.y)]);
-    let hi = verts
+    let lo = verts
         .iter()
-        .fold([f64::NEG_INFINITY; 2], |a, v| [a[0].max(v.x), a[1].max(v.y)]);
+        .fold([f64::INFINITY; 2], |a, v| [a[0].min(v.x), a[1].min(v.y)]);
+    let hi = verts.iter().fold([f64::NEG_INFINITY; 2], |a, v| {
+        [a[0].max(v.x), a[1].max(v.y)]
+    });
     // two pixels of table all round, so the outside is connected along the border
     let (x0, y0) = (lo[0] - 2.0 * res, lo[1] - 2.0 * res);
     let nx = ((hi[0] - lo[0]) / res).ceil() + 5.0;
@@ -237,7 +239,8 @@ fn top_view(
 /// Keeps the highest z of the triangle at every pixel centre it covers (edges inclusive, so
 /// triangles sharing an edge leave no crack).
 fn fill_triangle(top: &mut [f32], nx: usize, ny: usize, q: [[f64; 3]; 3]) {
-    let area2 = (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
+    let area2 =
+        (q[1][0] - q[0][0]) * (q[2][1] - q[0][1]) - (q[1][1] - q[0][1]) * (q[2][0] - q[0][0]);
     if area2.abs() < 1e-12 {
         return; // vertical: seen edge-on from above
     }
@@ -250,10 +253,30 @@ fn fill_triangle(top: &mut [f32], nx: usize, ny: usize, q: [[f64; 3]; 3]) {
             [-ey * s, ex * s, (ey * a[0] - ex * a[1]) * s]
         })
         .collect();
-    let ymin = q.iter().map(|v| v[1]).fold(f64::INFINITY, f64::min).ceil().max(0.0);
-    let ymax = q.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max).floor().min(ny as f64 - 1.0);
-    let xmin = q.iter().map(|v| v[0]).fold(f64::INFINITY, f64::min).ceil().max(0.0);
-    let xmax = q.iter().map(|v| v[0]).fold(f64::NEG_INFINITY, f64::max).floor().min(nx as f64 - 1.0);
+    let ymin = q
+        .iter()
+        .map(|v| v[1])
+        .fold(f64::INFINITY, f64::min)
+        .ceil()
+        .max(0.0);
+    let ymax = q
+        .iter()
+        .map(|v| v[1])
+        .fold(f64::NEG_INFINITY, f64::max)
+        .floor()
+        .min(ny as f64 - 1.0);
+    let xmin = q
+        .iter()
+        .map(|v| v[0])
+        .fold(f64::INFINITY, f64::min)
+        .ceil()
+        .max(0.0);
+    let xmax = q
+        .iter()
+        .map(|v| v[0])
+        .fold(f64::NEG_INFINITY, f64::max)
+        .floor()
+        .min(nx as f64 - 1.0);
     if ymin > ymax || xmin > xmax {
         return;
     }
@@ -410,7 +433,11 @@ fn principal_axis(
         centroid_table_m: c,
         direction_table: d,
         direction_part: [dp.x, dp.y, dp.z],
-        elongation: if l2 > 0.0 { (l1 / l2).sqrt() } else { f64::INFINITY },
+        elongation: if l2 > 0.0 {
+            (l1 / l2).sqrt()
+        } else {
+            f64::INFINITY
+        },
         sign,
     }
 }

@@ -35,8 +35,7 @@ impl TryFrom<RawBitMask> for BitMask {
 
     fn try_from(r: RawBitMask) -> Result<BitMask, ReferenceError> {
         let wpr = r.width.div_ceil(64);
-        if r.words_per_row != wpr || r.words.len() as u64 != u64::from(wpr) * u64::from(r.height)
-        {
+        if r.words_per_row != wpr || r.words.len() as u64 != u64::from(wpr) * u64::from(r.height) {
             return Err(ReferenceError::Mask(format!(
                 "{} words for {} x {} pixels",
                 r.words.len(),
@@ -194,7 +193,16 @@ mod tests {
     fn shifted_counts_equal_a_pixel_by_pixel_count() {
         let a = pattern(150, 37, 1);
         let b = pattern(70, 41, 2);
-        for (dx, dy) in [(0, 0), (1, 0), (-1, 3), (63, -5), (64, 2), (65, 1), (-70, 0), (149, 36)] {
+        for (dx, dy) in [
+            (0, 0),
+            (1, 0),
+            (-1, 3),
+            (63, -5),
+            (64, 2),
+            (65, 1),
+            (-70, 0),
+            (149, 36),
+        ] {
             let mut and = 0;
             for y in 0..41 {
                 for x in 0..70 {

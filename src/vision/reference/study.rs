@@ -47,8 +47,16 @@ fn samples(grid: &Grid, n: usize, rng: &mut ChaCha8Rng) -> Vec<(f64, f64, f64)> 
     (0..n)
         .map(|_| {
             (
-                if x1 > x0 { rng.random_range(x0..x1) } else { x0 },
-                if y1 > y0 { rng.random_range(y0..y1) } else { y0 },
+                if x1 > x0 {
+                    rng.random_range(x0..x1)
+                } else {
+                    x0
+                },
+                if y1 > y0 {
+                    rng.random_range(y0..y1)
+                } else {
+                    y0
+                },
                 rng.random_range(0.0..std::f64::consts::TAU),
             )
         })
@@ -75,7 +83,11 @@ pub fn neighbour_deviation(
                 .enumerate()
                 .map(|(k, &(x, y, yaw))| {
                     let a = sil.render(pose, x, y, yaw);
-                    let (dx, dy) = if k % 2 == 0 { (step_m, 0.0) } else { (0.0, step_m) };
+                    let (dx, dy) = if k % 2 == 0 {
+                        (step_m, 0.0)
+                    } else {
+                        (0.0, step_m)
+                    };
                     let b = sil.render(pose, x + dx, y + dy, yaw + yaw_step_rad);
                     deviation(&a, &b)
                 })
