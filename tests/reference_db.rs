@@ -438,7 +438,7 @@ fn the_ring_terminals_stud_hole_matches_a_circle_fitted_to_its_rim_vertices() {
     assert_eq!(f.holes.len(), 1, "{:?}", f.holes);
     let hole = &f.holes[0];
     // the reference: vertices of the mesh on the rim the camera sees (the tongue's top face,
-    // within 0.5 mm of the found circle), fitted with a circle in the part frame
+    // within 0.1 mm of the found circle), fitted with a circle in the part frame
     let top = cell
         .part
         .mesh
@@ -448,7 +448,7 @@ fn the_ring_terminals_stud_hole_matches_a_circle_fitted_to_its_rim_vertices() {
         .filter(|v| {
             let d = ((v.x - hole.centre_part_m[0]).powi(2) + (v.y - hole.centre_part_m[1]).powi(2))
                 .sqrt();
-            (d - hole.radius_m).abs() < 5e-4
+            (d - hole.radius_m).abs() < 1e-4
         })
         .map(|v| [v.x, v.y])
         .collect::<Vec<_>>();
@@ -465,13 +465,19 @@ fn the_ring_terminals_stud_hole_matches_a_circle_fitted_to_its_rim_vertices() {
         r * 1e3,
         top.len()
     );
-    // one feature pixel (20 um) on centre and radius; the rim is the tongue's top face
+    // the centre within 2 um (a tenth of a feature pixel); the radius is that of the circle
+    // of the opening's area, which for the mesh's regular N-gon (N rim vertices) of
+    // circumradius r is r sqrt(N sin(2 pi / N) / (2 pi))
     assert!(
-        (hole.centre_part_m[0] - c[0]).abs() < 2e-5 && (hole.centre_part_m[1] - c[1]).abs() < 2e-5
+        (hole.centre_part_m[0] - c[0]).abs() < 2e-6 && (hole.centre_part_m[1] - c[1]).abs() < 2e-6
     );
-    assert!((hole.radius_m - r).abs() < 2e-5, "{} vs {r}", hole.radius_m);
-    let tongue_top = top.len(); // (count only; the height is checked against the vertices' z)
-    assert!(tongue_top > 0);
+    let n = top.len() as f64;
+    let r_area = r * (n * (TAU / n).sin() / TAU).sqrt();
+    assert!(
+        (hole.radius_m - r_area).abs() < 2e-6,
+        "{} vs {r_area}",
+        hole.radius_m
+    );
     let zmax_near = cell
         .part
         .mesh

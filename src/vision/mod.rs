@@ -1,5 +1,6 @@
-//! Vision: the camera model now; thresholding, markers, matching and localisation come with
-//! the perception pipeline (paper 6.1).
+//! Vision: the camera model, the renderer, and the reference database of silhouettes (paper
+//! 5.2); thresholding, markers, matching and localisation come with the perception pipeline
+//! (paper 6.1).
 
 pub mod camera;
 pub mod reference;

@@ -23,6 +23,10 @@
 //!   per pixel, or the background's depth recomputed from its label, so the mask gives the
 //!   nearest part where parts overlap and a wall hides a part behind it.
 //!
+//! [`Renderer::render_part`] draws one part alone into the pixel box of its triangles'
+//! candidate pixels only (same rays, same tests), for the reference database's thousands of
+//! silhouettes; rows of wide triangle boxes are narrowed to the triangle's own span.
+//!
 //! Wall sides and tops share the label [`LABEL_WALL`] and the grey [`Shading::wall_top`].
 //!
 //! Bad input never panics: non-finite poses or vertices, out-of-range indices and empty

@@ -3,7 +3,53 @@
 //! and yaws about the vertical; with each pose's localisation features (holes, principal
 //! axis) and the lookup the online matcher filters it with (paper 6.1).
 //!
-//! RESOLUTION-STUDY
+//! **Resolution, measured** (`pickcell reference-db --study`, default cell, ring terminal,
+//! 9 stable poses, about 4 px per mm; deviation as defined below; mean / p95 / max over 40
+//! random poses per stable pose, the worst pose's p95 and max):
+//!
+//! | neighbour step | mean | p95 | max |
+//! |---|---|---|---|
+//! | position 0.125 mm (half a pixel) | 4.2% | 6.7% | 7.1% |
+//! | position 0.25 mm (one pixel) | 0.5% | 1.2% | 1.6% |
+//! | position 10 mm | 2.9% | 8.9% | 9.5% |
+//! | position 20 mm | 4.9% | 15% | 18% |
+//! | position 40 mm | 7.8% | 29% | 31% |
+//! | yaw 0.5 deg | 3.0% | 5.5% | 6.5% |
+//! | yaw 1 deg | 5.7% | 9.6% | 10% |
+//! | yaw 2 deg | 10% | 16% | 16% |
+//! | yaw 4 deg | 20% | 31% | 32% |
+//!
+//! Two things set the choice. First, a floor: binary silhouettes rendered at different
+//! sub-pixel phases differ by up to ~4% (half a pixel) whatever the grid, because every
+//! boundary pixel may flip; the grid only adds to it. Second, the yaw dominates for the flat
+//! poses (a 30 mm part turned by 1 deg moves its ends by 2 px), while the position matters
+//! through perspective only for the tall pose #6 (standing on its barrel end, 21 mm high,
+//! the worst pose of every position row). The nearest entry of a grid, over 60 random true
+//! poses per stable pose (p95, max):
+//!
+//! | grid | poses 0-3, 7, 8 | poses 4, 5 | pose 6 | entries | memory |
+//! |---|---|---|---|---|---|
+//! | 40 mm, 2 deg (default) | 6.9%, 7.5% | 9.7%, 12% | 14%, 17% | 113 400 | 122 MiB |
+//! | 40 mm, 1 deg | 5.5%, 6.7% | 8.0%, 12% | 14%, 18% | 226 800 | ~245 MiB |
+//! | 20 mm, 2 deg | 6.5%, 6.9% | 8.2%, 9.9% | 9.7%, 10% | 430 920 | ~465 MiB |
+//! | 20 mm, 1 deg | 5.5%, 6.4% | 6.6%, 9.0% | 9.2%, 9.7% | 861 840 | ~930 MiB |
+//!
+//! What a matcher can tolerate per pose is bounded by how close another pose comes: the
+//! smallest deviation of pose `i` from any other pose at the same place over all yaws
+//! ([`study::pose_separation`]), whose half is where a threshold would sit. Measured: pose 6
+//! 78% (half: 39%), poses 4, 5 42-48% (21-24%), poses 2, 3 13-15% (6-7%), and poses 0, 1, 7,
+//! 8 only 5-9% (3-4%): flat on the tongue (#0, 43% of drops) and upside down tilted 15 deg
+//! (#1, 16%) have nearly the same outline, as the part is mirror-symmetric. So the default
+//! 40 mm, 2 deg keeps the nearest entry at about half the tolerable deviation for poses 4-6,
+//! and within a point or two of the sub-pixel floor for the rest (a finer grid gains about
+//! one point of p95 for two to eight times the memory). For poses 0/1/7/8 no grid helps: the
+//! silhouette alone cannot tell them apart below the floor, and the matcher must use the
+//! features too (pose #0's hole is round, roundness 0.99, r 2.65 mm; #1's is an ellipse,
+//! roundness 0.90, r 2.49 mm; #7/8 0.73).
+//!
+//! **Cost** of the default grid: 113 400 entries (9 poses x 10 x 7 positions x 180 yaws),
+//! 128 MB (122 MiB, almost all masks: ~1.1 KB each), built in 55 s on two shared cores
+//! (about 0.7 ms of CPU per silhouette), `pickcell reference-db`.
 //!
 //! **Entries.** Stable pose `i` at `(x, y)` on the table (table frame) and yaw `yaw` is
 //! `T_base_part = T_base_table * Translation(x, y, 0) * Rz(yaw) * T_table_part(i)`, rendered

@@ -247,7 +247,7 @@ pub(super) fn fill(r: &Renderer, target: &mut Target, t: &Tri, c: &Candidates, l
                     hi = hi.max(xa.max(xb));
                 }
             }
-            if !(lo <= hi) {
+            if lo > hi {
                 continue;
             }
             let a = (lo - pad).floor().max(u0 as f64) as usize;
