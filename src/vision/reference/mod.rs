@@ -36,10 +36,11 @@
 //!
 //! What a matcher can tolerate per pose is bounded by how close another pose comes: the
 //! smallest deviation of pose `i` from any other pose at the same place over all yaws
-//! ([`study::pose_separation`]), whose half is where a threshold would sit. Measured: pose 6
-//! 78% (half: 39%), poses 4, 5 42-48% (21-24%), poses 2, 3 13-15% (6-7%), and poses 0, 1, 7,
-//! 8 only 5-9% (3-4%): flat on the tongue (#0, 43% of drops) and upside down tilted 15 deg
-//! (#1, 16%) have nearly the same outline, as the part is mirror-symmetric. So the default
+//! ([`study::pose_separation`], yaws 0.5 deg apart, 10 places), whose half is where a
+//! threshold would sit. Measured (smallest over the places): pose 6 78% (half: 39%), poses
+//! 4, 5 42-48% (21-24%), poses 2, 3 13-15% (6-7%), and poses 0, 1, 7, 8 only 3-9% (means
+//! 6-16%): flat on the tongue (#0, 43% of drops) and upside down tilted 15 deg (#1, 16%)
+//! have nearly the same outline, as the part is mirror-symmetric. So the default
 //! 40 mm, 2 deg keeps the nearest entry at about half the tolerable deviation for poses 4-6,
 //! and within a point or two of the sub-pixel floor for the rest (a finer grid gains about
 //! one point of p95 for two to eight times the memory). For poses 0/1/7/8 no grid helps: the
