@@ -12,8 +12,9 @@ const MAX_PLAUSIBLE_JOINT_RAD: f64 = 4.0 * std::f64::consts::PI;
 /// Anything in the cell lies within this distance of the robot base.
 const MAX_PLAUSIBLE_CELL_M: f64 = 10.0;
 /// The most reference-database entries (positions x yaws) one stable pose may have: at
-/// about 1 KB and 60 us each for the ring terminal, 200 000 entries are 200 MB and 12 s per
-/// pose, beyond which a finer grid buys nothing (see `vision::reference`).
+/// about 1.1 KB and 0.7 ms of CPU each for the ring terminal, 200 000 entries are 220 MB and
+/// 2.5 CPU minutes per pose, far finer than the resolution study finds useful (see
+/// `vision::reference`).
 pub const MAX_REFERENCE_ENTRIES_PER_POSE: usize = 200_000;
 
 struct Checker {
