@@ -16,6 +16,7 @@ fn small_bundle(cell: &Cell) -> CellBundle {
             scenes: 10,
             ..Default::default()
         },
+        ..Default::default()
     };
     let mut stages = Vec::new();
     let b = precompute(cell, &params, &mut |stage, done, total| {
