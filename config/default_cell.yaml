@@ -112,3 +112,11 @@ reference_db:
   feature_resolution_mm: 0.02   # pixel of the top view the holes and axes are measured in
   lookup_box_slack_px: 4.0      # added to the measured half-cell change of the box size
   lookup_centre_slack_px: 4.0   # added to the measured half-cell distance in the image
+
+# PRM roadmap and precomputed paths (paper 5.6, 7)
+planning:
+  roadmap_nodes: 2000
+  roadmap_neighbours: 5
+  roadmap_seed: 1
+  precomputed_grid: [4, 5, 8]        # places along x, along y, yaws
+  precomputed_wall_margin_mm: 40.0   # the gripper does not fit nearer the walls

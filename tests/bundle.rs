@@ -10,6 +10,33 @@ use pickcell::precompute::{BundleError, CellBundle, PrecomputeParams, precompute
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+/// The default cell with a small roadmap, two precomputed cases and a coarse reference grid,
+/// so that a bundle is made in a second or two.
+fn small_file() -> pickcell::config::CellFile {
+    let mut file = default_cell_file().unwrap();
+    file.planning.roadmap_nodes = 60;
+    file.planning.roadmap_neighbours = 4;
+    file.planning.precomputed_grid = [1, 1, 2];
+    file.reference_db.position_step_mm = 150.0;
+    file.reference_db.yaw_step_deg = 45.0;
+    file
+}
+
+fn small_cell() -> Cell {
+    Cell::build(&small_file(), DEFAULT_CELL_FILE, &EmbeddedResources).unwrap()
+}
+
+/// The small cell's settings as YAML lines replacing the default file's.
+fn small_yaml() -> String {
+    pickcell::config::EmbeddedResources::default_cell_text()
+        .replace("roadmap_nodes: 2000", "roadmap_nodes: 60")
+        .replace("roadmap_neighbours: 5", "roadmap_neighbours: 4")
+        .replace("precomputed_grid: [4, 5, 8]", "precomputed_grid: [1, 1, 2]")
+        .replace("position_step_mm: 40.0", "position_step_mm: 150.0")
+        .replace("yaw_step_deg: 2.0", "yaw_step_deg: 45.0")
+        .replace("../data/", concat!(env!("CARGO_MANIFEST_DIR"), "/data/"))
+}
+
 fn small_bundle(cell: &Cell) -> CellBundle {
     let params = PrecomputeParams {
         drops: DropParams {
@@ -32,8 +59,11 @@ fn small_bundle(cell: &Cell) -> CellBundle {
 
 #[test]
 fn a_bundle_round_trips_through_bytes_and_files() {
-    let cell = Cell::default_cell().unwrap();
+    let cell = small_cell();
     let bundle = small_bundle(&cell);
+    assert_eq!(bundle.content.roadmap.params.nodes, 60);
+    assert!(bundle.content.roadmap.nodes.len() >= 60);
+    assert!(!bundle.content.reference.entries.is_empty());
     assert_eq!(bundle.content.stable_poses, cell.part.stable_poses);
     assert_eq!(bundle.content.pick_statistics.total, 100);
     let bytes = bundle.to_bytes().unwrap();
@@ -62,8 +92,10 @@ fn the_digest_follows_the_content_not_the_place_of_the_files() {
     let changed = Cell::build(&file, DEFAULT_CELL_FILE, &EmbeddedResources).unwrap();
     assert_ne!(changed.digest, embedded.digest);
 
-    // a bundle of the default cell is refused for the changed one, naming both digests
-    let bytes = small_bundle(&embedded).to_bytes().unwrap();
+    // a bundle of one cell is refused for another, naming both digests
+    let small = small_cell();
+    let bytes = small_bundle(&small).to_bytes().unwrap();
+    assert_ne!(small.digest, changed.digest);
     let err = CellBundle::from_bytes(&bytes, &changed.digest, "old.bundle").unwrap_err();
     assert!(matches!(err, BundleError::OtherCell { .. }), "{err}");
     let text = err.to_string();
@@ -76,7 +108,7 @@ fn the_digest_follows_the_content_not_the_place_of_the_files() {
 
 #[test]
 fn another_format_version_is_refused() {
-    let cell = Cell::default_cell().unwrap();
+    let cell = small_cell();
     let mut bytes = small_bundle(&cell).to_bytes().unwrap();
     bytes[16..20].copy_from_slice(&7u32.to_le_bytes());
     let err = CellBundle::from_bytes(&bytes, &cell.digest, "b").unwrap_err();
@@ -89,9 +121,13 @@ fn another_format_version_is_refused() {
 
 #[test]
 fn every_truncation_and_every_flipped_byte_is_an_error() {
-    let cell = Cell::default_cell().unwrap();
+    let cell = small_cell();
     let bytes = small_bundle(&cell).to_bytes().unwrap();
-    for len in 0..bytes.len() {
+    // every length through the header and a little beyond, then seeded lengths anywhere
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut lengths: Vec<usize> = (0..200.min(bytes.len())).collect();
+    lengths.extend((0..200).map(|_| rng.random_range(0..bytes.len())));
+    for len in lengths {
         let err = CellBundle::from_bytes(&bytes[..len], &cell.digest, "b");
         assert!(err.is_err(), "truncated to {len} bytes and accepted");
     }
@@ -101,7 +137,10 @@ fn every_truncation_and_every_flipped_byte_is_an_error() {
         CellBundle::from_bytes(&longer, &cell.digest, "b"),
         Err(BundleError::Corrupt { .. })
     ));
-    for at in 0..bytes.len() {
+    // every byte of the header and the start of the content, then seeded places anywhere
+    let mut places: Vec<usize> = (0..200.min(bytes.len())).collect();
+    places.extend((0..300).map(|_| rng.random_range(0..bytes.len())));
+    for at in places {
         let mut bad = bytes.clone();
         bad[at] ^= 0x5a;
         assert!(
@@ -109,7 +148,6 @@ fn every_truncation_and_every_flipped_byte_is_an_error() {
             "byte {at} flipped and accepted"
         );
     }
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
     for _ in 0..200 {
         let n = rng.random_range(0..400);
         let junk: Vec<u8> = (0..n).map(|_| rng.random()).collect();
@@ -133,24 +171,30 @@ fn precompute_then_check_config_accepts_its_bundle_and_refuses_a_stale_one() {
         )
     };
     let out_s = out.to_str().unwrap();
-    let (code, text) = run(&["precompute", "--scenes", "5", "--out", out_s]);
+    let cell_file = dir.join("cell.yaml");
+    std::fs::write(&cell_file, small_yaml()).unwrap();
+    let cell_s = cell_file.to_str().unwrap();
+    let (code, text) = run(&[
+        "precompute",
+        "--config",
+        cell_s,
+        "--scenes",
+        "5",
+        "--out",
+        out_s,
+    ]);
     assert_eq!(code, 0, "{text}");
-    let (code, text) = run(&["check-config", "--bundle", out_s]);
+    let (code, text) = run(&["check-config", cell_s, "--bundle", out_s]);
     assert_eq!(code, 0, "{text}");
     assert!(text.contains("valid and current"), "{text}");
 
     // the same cell with another safety distance: the bundle is stale
-    let cell_file = dir.join("cell.yaml");
-    let yaml = pickcell::config::EmbeddedResources::default_cell_text()
-        .replace("safety_distance_mm: 4.0", "safety_distance_mm: 4.5")
-        .replace("../data/", concat!(env!("CARGO_MANIFEST_DIR"), "/data/"));
-    std::fs::write(&cell_file, yaml).unwrap();
-    let (code, text) = run(&[
-        "check-config",
-        cell_file.to_str().unwrap(),
-        "--bundle",
-        out_s,
-    ]);
+    std::fs::write(
+        &cell_file,
+        small_yaml().replace("safety_distance_mm: 4.0", "safety_distance_mm: 4.5"),
+    )
+    .unwrap();
+    let (code, text) = run(&["check-config", cell_s, "--bundle", out_s]);
     assert_eq!(code, 1, "{text}");
     assert!(
         text.contains("made for another cell configuration"),

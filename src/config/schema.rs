@@ -46,6 +46,39 @@ pub struct CellFile {
     /// Grid and tolerances of the reference database of silhouettes (paper 5.2).
     #[serde(default)]
     pub reference_db: ReferenceDbSpec,
+    /// The offline roadmap and precomputed paths (paper 5.6).
+    #[serde(default)]
+    pub planning: PlanningSpec,
+}
+
+/// The PRM roadmap and the precomputed paths (paper 5.6 and 7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanningSpec {
+    /// Collision-free configurations sampled (the paper: 2000).
+    pub roadmap_nodes: usize,
+    /// Nearest neighbours each node is joined to (the paper: 5).
+    pub roadmap_neighbours: usize,
+    /// Seed of the roadmap's sampling.
+    pub roadmap_seed: u64,
+    /// Part places of the precomputed paths: along the table's x, along its y, and yaws (the
+    /// paper: 4 x 5 places, 8 yaws).
+    pub precomputed_grid: [usize; 3],
+    /// The places keep this far from the inner walls.
+    pub precomputed_wall_margin_mm: f64,
+}
+
+impl Default for PlanningSpec {
+    /// The values of the default cell (config/default_cell.yaml).
+    fn default() -> Self {
+        PlanningSpec {
+            roadmap_nodes: 2000,
+            roadmap_neighbours: 5,
+            roadmap_seed: 1,
+            precomputed_grid: [4, 5, 8],
+            precomputed_wall_margin_mm: 40.0,
+        }
+    }
 }
 
 fn default_contact_clearance_mm() -> f64 {

@@ -142,6 +142,7 @@ pub fn check_values(cell: &CellFile) -> Vec<Problem> {
     check_part(&mut c, cell);
     check_grasps(&mut c, cell);
     check_reference_db(&mut c, cell);
+    check_planning(&mut c, cell);
     c.pose("image_capture_pose", &cell.image_capture_pose);
 
     let s = cell.safety_distance_mm;
@@ -486,5 +487,41 @@ fn check_reference_db(c: &mut Checker, cell: &CellFile) {
             "reference_db",
             "position_step_mm, yaw_step_deg and wall_margin_mm make no grid",
         ),
+    }
+}
+
+fn check_planning(c: &mut Checker, cell: &CellFile) {
+    let p = &cell.planning;
+    if p.roadmap_nodes > 200_000 {
+        c.fail(
+            "planning.roadmap_nodes",
+            format!("{} nodes: at most 200000 are supported", p.roadmap_nodes),
+        );
+    }
+    if !(1..=50).contains(&p.roadmap_neighbours) {
+        c.fail(
+            "planning.roadmap_neighbours",
+            format!("{} must lie in 1..=50", p.roadmap_neighbours),
+        );
+    }
+    if p.precomputed_grid.iter().product::<usize>() > 10_000 {
+        c.fail(
+            "planning.precomputed_grid",
+            format!("{:?} makes more than 10000 cases", p.precomputed_grid),
+        );
+    }
+    let m = p.precomputed_wall_margin_mm;
+    if c.finite("planning.precomputed_wall_margin_mm", m) && m < 0.0 {
+        c.fail(
+            "planning.precomputed_wall_margin_mm",
+            format!("{m} mm must be >= 0"),
+        );
+    }
+    let inner = cell.light_table.inner_size_mm;
+    if m >= 0.0 && inner.iter().all(|v| v.is_finite()) && 2.0 * m >= inner[0].min(inner[1]) {
+        c.fail(
+            "planning.precomputed_wall_margin_mm",
+            format!("{m} mm on each side leaves no room on the {inner:?} mm table"),
+        );
     }
 }

@@ -24,6 +24,7 @@ use crate::geometry::StablePose;
 use crate::grasp::{GraspPlan, PickStatistics};
 use crate::motion::Roadmap;
 use crate::motion::precomputed::PrecomputeReport;
+use crate::vision::reference::ReferenceDb;
 
 /// The file signature.
 pub const BUNDLE_SIGNATURE: &[u8; 16] = b"PICKCELL BUNDLE\n";
@@ -69,6 +70,8 @@ pub struct BundleContent {
     pub roadmap: Roadmap,
     /// What the path precomputation added, and the fixed paths stored whole.
     pub precomputed: PrecomputeReport,
+    /// The reference database of silhouettes (paper 5.2).
+    pub reference: ReferenceDb,
     pub times: StageTimes,
 }
 

@@ -42,6 +42,8 @@ pub enum BundleError {
     Corrupt { path: String, reason: String },
     #[error("precomputing the grasps: {0}")]
     Grasp(#[from] GraspError),
+    #[error("precomputing the reference database: {0}")]
+    Reference(#[from] crate::vision::reference::ReferenceError),
     #[error("precomputing the roadmap: {0}")]
     Motion(#[from] crate::motion::MotionError),
 }

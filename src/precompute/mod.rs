@@ -18,16 +18,14 @@ use crate::grasp::{Analyser, DropParams, GraspPlan, drop_statistics, validate_pl
 use crate::motion::PrmParams;
 use crate::motion::cell_roadmap::build_roadmap;
 use crate::motion::precomputed::{PrecomputeGrid, extend_roadmap};
+use crate::vision::reference::ReferenceDb;
 
-/// Settings of a precompute run that are not part of the cell file.
+/// Settings of a precompute run that are not part of the cell file (the roadmap, the grid of
+/// precomputed paths and the reference database are: `planning` and `reference_db`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PrecomputeParams {
     /// The random drops of the pickability statistics.
     pub drops: DropParams,
-    /// The roadmap.
-    pub roadmap: PrmParams,
-    /// The part places of the precomputed paths.
-    pub grid: PrecomputeGrid,
 }
 
 /// Progress of a precompute run: the stage's name, steps done, steps in all.
@@ -79,11 +77,21 @@ pub fn precompute(
         "pickability statistics"
     );
 
-    let mut roadmap = build_roadmap(cell, &plans, &params.roadmap, &mut |s, d, t| {
-        progress(s, d, t)
-    })?;
+    let spec = &cell.file.planning;
+    let prm = PrmParams {
+        nodes: spec.roadmap_nodes,
+        neighbours: spec.roadmap_neighbours,
+        seed: spec.roadmap_seed,
+    };
+    let grid = PrecomputeGrid {
+        x_count: spec.precomputed_grid[0],
+        y_count: spec.precomputed_grid[1],
+        yaw_count: spec.precomputed_grid[2],
+        wall_margin_m: spec.precomputed_wall_margin_mm * 1e-3,
+    };
+    let mut roadmap = build_roadmap(cell, &plans, &prm, &mut |s, d, t| progress(s, d, t))?;
     lap("roadmap", &mut times);
-    let precomputed = extend_roadmap(cell, &plans, &mut roadmap, &params.grid, progress)?;
+    let precomputed = extend_roadmap(cell, &plans, &mut roadmap, &grid, progress)?;
     lap("precomputed paths", &mut times);
     tracing::info!(
         nodes = roadmap.nodes.len(),
@@ -92,6 +100,9 @@ pub fn precompute(
         failed = precomputed.paths_failed,
         "roadmap"
     );
+
+    let reference = ReferenceDb::for_cell(cell, |d, t| progress("reference database", d, t))?;
+    lap("reference database", &mut times);
 
     Ok(CellBundle {
         cell_digest: cell.digest,
@@ -103,6 +114,7 @@ pub fn precompute(
             pick_statistics,
             roadmap,
             precomputed,
+            reference,
             times,
         },
     })

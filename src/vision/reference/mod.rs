@@ -89,7 +89,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cell::Cell;
 use crate::config::schema::ReferenceDbSpec;
-use crate::geometry::{StablePose, StablePoseParams, stable_poses};
+use crate::geometry::StablePose;
 use crate::vision::PinholeCamera;
 use crate::vision::render::Renderer;
 
@@ -250,11 +250,8 @@ impl ReferenceDb {
 /// # Errors
 /// [`ReferenceError::StablePoses`] when they cannot be computed.
 pub fn cell_stable_poses(cell: &Cell) -> Result<Vec<StablePose>, ReferenceError> {
-    Ok(stable_poses(
-        &cell.part.mesh,
-        &cell.part.mass.centre_of_gravity,
-        &StablePoseParams::default(),
-    )?)
+    // the cell computed them when it was built: the same list, so indices agree everywhere
+    Ok(cell.part.stable_poses.clone())
 }
 
 /// The inputs of a cell's database: the camera at the ICP, the table, the part.
