@@ -43,7 +43,6 @@ fn small_bundle(cell: &Cell) -> CellBundle {
             scenes: 10,
             ..Default::default()
         },
-        ..Default::default()
     };
     let mut stages = Vec::new();
     let b = precompute(cell, &params, &mut |stage, done, total| {
