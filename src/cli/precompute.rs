@@ -106,6 +106,31 @@ fn print_content(bundle: &CellBundle) {
         100.0 * s.pickable_fraction(),
         100.0 * s.pickable_of_graspable()
     );
+    let rm = &c.roadmap;
+    let (joined, components) = rm.connectivity(0);
+    println!(
+        "  roadmap: {} nodes ({} sampled, k = {}), {} edges; {} nodes joined empty-handed in {} components",
+        rm.nodes.len(),
+        rm.params.nodes,
+        rm.params.neighbours,
+        rm.edges.len(),
+        joined,
+        components
+    );
+    let p = &c.precomputed;
+    println!(
+        "  precomputed: {} of {} grid cases pickable, {} paths added to the roadmap ({} failed), {} fixed paths stored",
+        p.pickable_cases,
+        p.cases,
+        p.paths_added,
+        p.paths_failed,
+        p.stored.len()
+    );
+    println!(
+        "  reference database: {} silhouettes, {:.1} MB",
+        c.reference.entries.len(),
+        c.reference.heap_bytes() as f64 / 1e6
+    );
     for (stage, secs) in &c.times.stages {
         println!("  {stage}: {secs:.2} s");
     }
