@@ -114,6 +114,8 @@ fn report(s: &Setup) {
     for kind in QueryKind::ALL {
         let mut times = Vec::new();
         let mut ratios = Vec::new();
+        let mut stop_ratios = Vec::new();
+        let mut blended = 0;
         let (mut solved, mut total, mut infeasible, mut missed, mut refused) = (0, 0, 0, 0, 0);
         let mut by: std::collections::BTreeMap<&str, usize> = Default::default();
         for (q, world) in s.queries.iter().filter(|(q, _)| q.kind == kind) {
@@ -137,7 +139,12 @@ fn report(s: &Setup) {
             match (plan.approved(), &plan.path) {
                 (Some(traj), Some(path)) => {
                     solved += 1;
-                    ratios.push(traj.duration_s() / lower_bound_s(path, &s.cell).max(1e-9));
+                    let lb = lower_bound_s(path, &s.cell).max(1e-9);
+                    ratios.push(traj.duration_s() / lb);
+                    let stop =
+                        pickcell::motion::Trajectory::stop_and_go(path, &s.cell.robot.limits);
+                    stop_ratios.push(stop.duration_s() / lb);
+                    blended += usize::from(plan.blended);
                 }
                 _ if plan.status.path().is_some() => refused += 1,
                 _ => {
@@ -161,8 +168,9 @@ fn report(s: &Setup) {
         }
         times.sort_by(f64::total_cmp);
         let mean_ratio = ratios.iter().sum::<f64>() / ratios.len().max(1) as f64;
+        let mean_stop = stop_ratios.iter().sum::<f64>() / stop_ratios.len().max(1) as f64;
         println!(
-            "{:<9} {solved}/{total} solved ({infeasible} infeasible by a 10 s RRT-Connect, {missed} feasible but missed, {refused} refused by the gate), by {by:?}; query+smoothing median {:.2} ms, p99 {:.2} ms; duration / lower bound mean {mean_ratio:.3}",
+            "{:<9} {solved}/{total} solved ({infeasible} infeasible by a 10 s RRT-Connect, {missed} feasible but missed, {refused} refused by the gate), by {by:?}; query+smoothing median {:.2} ms, p99 {:.2} ms; duration / lower bound mean {mean_ratio:.3} ({blended} blended; stopping at every waypoint would give {mean_stop:.3})",
             kind.label(),
             1e3 * percentile(&times, 0.5),
             1e3 * percentile(&times, 0.99),

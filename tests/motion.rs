@@ -277,10 +277,12 @@ fn rrt_connect_and_a_lazy_prm_carry_the_part_from_the_icp_to_the_press() {
         &SimplifyParams::default(),
     );
     let traj = plan.approved().expect("approved");
-    assert!(
-        (traj.duration_s() - path_cost_s(plan.path.as_ref().unwrap(), &cell.robot.limits)).abs()
-            < 1e-9
-    );
+    let stop_s = path_cost_s(plan.path.as_ref().unwrap(), &cell.robot.limits);
+    if plan.blended {
+        assert!(traj.duration_s() < stop_s);
+    } else {
+        assert!((traj.duration_s() - stop_s).abs() < 1e-9);
+    }
 }
 
 #[test]
@@ -447,4 +449,67 @@ fn the_gate_refuses_every_injected_bad_trajectory() {
     let verdict = gate(&bent, Some(&icp[0]));
     assert!(verdict.is_ok(), "{verdict:?}");
     assert!(verdict.unwrap().stretches >= 3);
+}
+
+#[test]
+fn blended_trajectories_are_faster_and_stay_within_the_limits_and_near_the_waypoints() {
+    let cell = cell();
+    let limits = &cell.robot.limits;
+    let path = vec![
+        [0.0, -1.5, 1.2, -1.0, -1.57, 0.0],
+        [0.8, -1.2, 1.0, -1.2, -1.57, 0.3],
+        [0.85, -1.25, 1.0, -1.2, -1.57, 0.3],
+        [-0.4, -1.0, 0.6, -1.3, -1.2, -0.2],
+        [-0.5, -1.0, 0.6, -1.3, -1.2, -0.2],
+    ];
+    let blended = Trajectory::blended(&path, limits);
+    let stop = Trajectory::stop_and_go(&path, limits);
+    assert!(
+        blended.duration_s() < stop.duration_s() - 0.5,
+        "{} vs {}",
+        blended.duration_s(),
+        stop.duration_s()
+    );
+    // exact ends, at rest
+    let (q0, v0) = blended.state(0.0);
+    let (q1, v1) = blended.state(blended.duration_s());
+    assert!(q0.iter().zip(&path[0]).all(|(a, b)| (a - b).abs() < 1e-12));
+    assert!(
+        q1.iter().zip(&path[4]).all(|(a, b)| (a - b).abs() < 1e-9),
+        "{q1:?}"
+    );
+    assert!(v0.iter().chain(&v1).all(|v| v.abs() < 1e-9));
+    // limits by finite differences, and continuity (no jump between samples)
+    let dt = 1e-3;
+    let samples = blended.sample(dt);
+    for w in samples.windows(3) {
+        for (j, l) in limits.iter().enumerate() {
+            let v = (w[2].1[j] - w[0].1[j]) / (2.0 * dt);
+            let a = (w[2].1[j] - 2.0 * w[1].1[j] + w[0].1[j]) / (dt * dt);
+            assert!(v.abs() <= l.vmax_rad_s * 1.001 + 1e-9, "v {v}");
+            assert!(a.abs() <= l.amax_rad_s2 * 1.01 + 1e-6, "a {a}");
+        }
+    }
+    // each interior waypoint is passed close by (the corner cut is |dv| tb / 8 per joint)
+    for q in &path[1..4] {
+        let nearest = samples
+            .iter()
+            .map(|(_, s, _)| (0..6).map(|j| (s[j] - q[j]).abs()).fold(0.0, f64::max))
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest < 0.05, "{nearest}");
+    }
+    // the gate's checks pass it in free space (limits and joins; collisions aside)
+    let world = empty_world(&cell);
+    let (icp, _, _) = key_configs(&cell);
+    let small: Vec<JointVector> = [0.0, 0.1, 0.2]
+        .iter()
+        .map(|d| {
+            let mut q = icp[0];
+            q[0] += d;
+            q[5] += 2.0 * d * d;
+            q
+        })
+        .collect();
+    let t = Trajectory::blended(&small, limits);
+    assert!(check_trajectory(&t, Some(&icp[0]), &world.world, world.margin_m, limits).is_ok());
 }

@@ -1,5 +1,6 @@
 //! One motion of the cycle, planned end to end: the roadmap query (with its fallback), the
-//! smoothing, the time parameterisation and the last safety gate. What comes out has either
+//! smoothing, the time parameterisation (blended through the waypoints when the blended
+//! curve keeps the full safety distance, else stopping at each) and the last safety gate. What comes out has either
 //! passed the gate or is refused with the gate's reason; it is never handed on otherwise.
 
 use std::time::{Duration, Instant};
@@ -43,8 +44,11 @@ pub struct MotionPlan {
     pub smoothing: Option<SimplifyReport>,
     /// The gate's verdict on the trajectory (absent when nothing was solved).
     pub gate: Option<Result<GateReport, GateFault>>,
+    /// Whether the trajectory blends through the waypoints (else it stops at each).
+    pub blended: bool,
     pub query_s: f64,
     pub smoothing_s: f64,
+    /// Checking the blended trajectory (when tried) and the gate.
     pub gate_s: f64,
 }
 
@@ -78,6 +82,7 @@ pub fn plan_motion(
         trajectory: None,
         smoothing: None,
         gate: None,
+        blended: false,
         query_s,
         smoothing_s: 0.0,
         gate_s: 0.0,
@@ -96,8 +101,25 @@ pub fn plan_motion(
     );
     plan.smoothing_s = started.elapsed().as_secs_f64();
     debug_assert!(report.cost_after_s <= path_cost_s(raw, &roadmap.limits) + 1e-9);
-    let trajectory = Trajectory::stop_and_go(&path, &roadmap.limits);
+    // blend through the waypoints when the blended curve keeps the full safety distance
+    // (the planner checked only the straight segments); stop at each waypoint otherwise
     let started = Instant::now();
+    let blended = Trajectory::blended(&path, &roadmap.limits);
+    let blend_ok = path.len() > 2
+        && check_trajectory(
+            &blended,
+            Some(&problem.start),
+            &world.world,
+            world.margin_m,
+            &roadmap.limits,
+        )
+        .is_ok();
+    let trajectory = if blend_ok {
+        plan.blended = true;
+        blended
+    } else {
+        Trajectory::stop_and_go(&path, &roadmap.limits)
+    };
     let verdict = check_trajectory(
         &trajectory,
         Some(&problem.start),

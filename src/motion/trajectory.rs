@@ -7,6 +7,15 @@
 //! the motion stays exactly on the straight segments the planner checked. Each segment's `s`
 //! profile is limited by the joint whose limits bind it, so with equal limits on all joints
 //! (the paper's) its time is the paper's synchronised-trapezoid time.
+//!
+//! [`Trajectory::blended`] does not stop: each segment is crossed at a constant joint
+//! velocity, and at each waypoint a parabolic blend (constant acceleration, as short as the
+//! acceleration limits allow) turns one segment's velocity into the next's, centred on the
+//! time the segment lines meet (linear segments with parabolic blends; Craig, *Introduction
+//! to Robotics*, 7.3). The motion starts and ends exactly at the path's ends, at rest, and
+//! passes each interior waypoint at a distance of `|v_out - v_in| t_blend / 8` per joint,
+//! cutting the corner: the curve is not the path the planner checked, so it must be checked
+//! itself (the safety gate does) before it is used.
 
 use crate::cell::JointLimits;
 use crate::kinematics::JointVector;
@@ -109,6 +118,113 @@ impl Trajectory {
         Trajectory {
             pieces,
             waypoints: path.to_vec(),
+        }
+    }
+
+    /// Through the waypoints of `path` without stopping (see the module doc). Segments are
+    /// crossed at the highest speed the joint limits allow, slowed only where two blends
+    /// would overlap.
+    pub fn blended(path: &[JointVector], limits: &[JointLimits; 6]) -> Trajectory {
+        // drop repeated waypoints: a zero-length segment has no direction
+        let mut pts: Vec<JointVector> = Vec::with_capacity(path.len());
+        for q in path {
+            if pts
+                .last()
+                .is_none_or(|p: &JointVector| (0..6).any(|j| (p[j] - q[j]).abs() > 1e-12))
+            {
+                pts.push(*q);
+            }
+        }
+        if pts.len() < 2 {
+            return Trajectory::stop_and_go(&pts, limits);
+        }
+        let n = pts.len() - 1;
+        let d: Vec<JointVector> = (0..n)
+            .map(|k| std::array::from_fn(|j| pts[k + 1][j] - pts[k][j]))
+            .collect();
+        // segment durations: as fast as the speed limits allow
+        let mut t: Vec<f64> = d
+            .iter()
+            .map(|dk| {
+                (0..6)
+                    .map(|j| dk[j].abs() / limits[j].vmax_rad_s)
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let velocity =
+            |t: &[f64], k: usize| -> JointVector { std::array::from_fn(|j| d[k][j] / t[k]) };
+        let blend = |from: &JointVector, to: &JointVector| -> f64 {
+            (0..6)
+                .map(|j| (to[j] - from[j]).abs() / limits[j].amax_rad_s2)
+                .fold(0.0, f64::max)
+        };
+        let blends = |t: &[f64]| -> Vec<f64> {
+            (0..=n)
+                .map(|k| {
+                    let vin = if k == 0 { [0.0; 6] } else { velocity(t, k - 1) };
+                    let vout = if k == n { [0.0; 6] } else { velocity(t, k) };
+                    blend(&vin, &vout)
+                })
+                .collect()
+        };
+        // slow down segments whose blends overlap, until none do (slower segments need
+        // shorter blends, so this converges)
+        let mut tb = blends(&t);
+        for _ in 0..200 {
+            let mut ok = true;
+            for k in 0..n {
+                let need = 0.5 * (tb[k] + tb[k + 1]);
+                if t[k] < need * (1.0 - 1e-12) {
+                    t[k] = t[k].max(need) * 1.02;
+                    ok = false;
+                }
+            }
+            tb = blends(&t);
+            if ok {
+                break;
+            }
+        }
+        if (0..n).any(|k| t[k] < 0.5 * (tb[k] + tb[k + 1]) * (1.0 - 1e-9)) {
+            return Trajectory::stop_and_go(&pts, limits);
+        }
+        // pieces: blend 0, line 0, blend 1, ..., line n-1, blend n; the lines pass through
+        // the waypoints at tau_k, tau_0 = tb_0 / 2
+        let mut pieces = Vec::with_capacity(2 * n + 1);
+        let mut tau = 0.5 * tb[0];
+        for k in 0..=n {
+            let vin = if k == 0 {
+                [0.0; 6]
+            } else {
+                velocity(&t, k - 1)
+            };
+            let vout = if k == n { [0.0; 6] } else { velocity(&t, k) };
+            let h = tb[k];
+            if h > 0.0 {
+                pieces.push(Piece {
+                    t0_s: tau - 0.5 * h,
+                    duration_s: h,
+                    q0: std::array::from_fn(|j| pts[k][j] - vin[j] * 0.5 * h),
+                    v0: vin,
+                    a: std::array::from_fn(|j| (vout[j] - vin[j]) / h),
+                });
+            }
+            if k < n {
+                let line = t[k] - 0.5 * (tb[k] + tb[k + 1]);
+                if line > 0.0 {
+                    pieces.push(Piece {
+                        t0_s: tau + 0.5 * h,
+                        duration_s: line,
+                        q0: std::array::from_fn(|j| pts[k][j] + vout[j] * 0.5 * h),
+                        v0: vout,
+                        a: [0.0; 6],
+                    });
+                }
+                tau += t[k];
+            }
+        }
+        Trajectory {
+            pieces,
+            waypoints: pts,
         }
     }
 
