@@ -81,10 +81,23 @@ fn setup() -> Setup {
     let cell = Cell::default_cell().expect("default cell");
     let plans = GraspPlan::all(&cell);
     let t = Instant::now();
-    let roadmap =
+    let mut roadmap =
         build_roadmap(&cell, &plans, &PrmParams::default(), &mut |_, _, _| {}).expect("roadmap");
+    let build_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let extension = pickcell::motion::precomputed::extend_roadmap(
+        &cell,
+        &plans,
+        &mut roadmap,
+        &Default::default(),
+        &mut |_, _, _| {},
+    )
+    .expect("precomputed paths");
     println!(
-        "roadmap: {} nodes, {} edges, built in {:.2} s (seed {SEED})",
+        "roadmap: 2000 nodes, k = 5, built in {build_s:.2} s; with {} precomputed paths ({} of {} cases pickable): {} nodes, {} edges, {:.2} s more (seed {SEED})",
+        extension.paths_added,
+        extension.pickable_cases,
+        extension.cases,
         roadmap.nodes.len(),
         roadmap.edges.len(),
         t.elapsed().as_secs_f64()
