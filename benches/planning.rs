@@ -28,31 +28,6 @@ use pickcell::motion::{
 
 const SEED: u64 = 20261215;
 
-fn world_for(cell: &Cell, plans: &[GraspPlan], q: &CycleQuery) -> WorldValidity {
-    let mut world = match q.carrying {
-        Some(p) => cell
-            .world_with(plans[p].grasp_opening_m, Some(&plans[p].t_tcp_part()))
-            .expect("carrying world"),
-        None => cell.world.clone(),
-    };
-    if q.carrying.is_none() {
-        let m = nalgebra::Matrix4::from_fn(|i, j| q.t_base_part[i][j]);
-        let t = nalgebra::Isometry3::from_parts(
-            nalgebra::Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
-            nalgebra::UnitQuaternion::from_matrix(&m.fixed_view::<3, 3>(0, 0).into_owned()),
-        );
-        world.replace_obstacles(
-            "object_",
-            vec![pickcell::cell::Obstacle::new(
-                "object_0",
-                (*cell.part.hull).clone(),
-                &t,
-            )],
-        );
-    }
-    WorldValidity::new(world, cell.safety_distance_m)
-}
-
 fn lower_bound_s(path: &[JointVector], cell: &Cell) -> f64 {
     (0..6)
         .map(|j| {
@@ -110,7 +85,7 @@ fn setup() -> Setup {
     let queries = cycle_queries(&cell, &analyser, n, SEED)
         .into_iter()
         .map(|q| {
-            let w = world_for(&cell, &plans, &q);
+            let w = q.world(&cell, &plans).expect("query world");
             (q, w)
         })
         .collect();
@@ -133,11 +108,7 @@ fn report(s: &Setup) {
         let mut by: std::collections::BTreeMap<&str, usize> = Default::default();
         for (q, world) in s.queries.iter().filter(|(q, _)| q.kind == kind) {
             total += 1;
-            let problem = ProblemDefinition {
-                start: q.start,
-                goals: q.goals.clone(),
-                carrying: q.carrying,
-            };
+            let problem = q.problem();
             let plan = plan_motion(
                 &s.roadmap,
                 world,

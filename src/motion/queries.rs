@@ -158,3 +158,58 @@ pub fn cycle_queries(cell: &Cell, analyser: &Analyser, count: usize, seed: u64) 
     }
     out
 }
+
+impl CycleQuery {
+    /// `T_base_part` of the part picked.
+    pub fn t_base_part(&self) -> nalgebra::Isometry3<f64> {
+        let m = nalgebra::Matrix4::from_fn(|i, j| self.t_base_part[i][j]);
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
+            nalgebra::UnitQuaternion::from_matrix(&m.fixed_view::<3, 3>(0, 0).into_owned()),
+        )
+    }
+
+    /// The planning problem.
+    pub fn problem(&self) -> super::ProblemDefinition {
+        super::ProblemDefinition {
+            start: self.start,
+            goals: self.goals.clone(),
+            carrying: self.carrying,
+        }
+    }
+
+    /// The world of the query: carrying the part, or empty-handed with the part lying on the
+    /// table as an obstacle; the cell's safety distance.
+    ///
+    /// # Errors
+    /// When the carrying world cannot be built (an opening outside the stroke).
+    pub fn world(
+        &self,
+        cell: &Cell,
+        plans: &[crate::grasp::GraspPlan],
+    ) -> Result<super::WorldValidity, crate::cell::CellError> {
+        let world = match self.carrying.and_then(|p| plans.get(p)) {
+            Some(p) => cell.world_with(p.grasp_opening_m, Some(&p.t_tcp_part()))?,
+            None => world_with_part_on_table(cell, &self.t_base_part()),
+        };
+        Ok(super::WorldValidity::new(world, cell.safety_distance_m))
+    }
+}
+
+/// The cell's empty-handed world with one part lying at `t_base_part` (its hull, named as
+/// the grasp analysis names objects).
+pub fn world_with_part_on_table(
+    cell: &Cell,
+    t_base_part: &nalgebra::Isometry3<f64>,
+) -> crate::cell::CollisionWorld {
+    let mut w = cell.world.clone();
+    w.replace_obstacles(
+        crate::grasp::OBJECT_PREFIX,
+        vec![crate::cell::Obstacle::new(
+            format!("{}0", crate::grasp::OBJECT_PREFIX),
+            (*cell.part.hull).clone(),
+            t_base_part,
+        )],
+    );
+    w
+}

@@ -1,0 +1,54 @@
+//! Runs the planning queries of `benches/planning.rs` on the roadmap of a saved bundle, for
+//! profiling: `cargo run --release --example plan_profile -- BUNDLE [PARTS]`.
+
+use std::time::Instant;
+
+use pickcell::cell::Cell;
+use pickcell::grasp::{Analyser, GraspPlan};
+use pickcell::motion::queries::cycle_queries;
+use pickcell::motion::{PlanBudget, SimplifyParams, plan_motion};
+use pickcell::precompute::CellBundle;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let cell = Cell::default_cell().expect("default cell");
+    let bundle = CellBundle::read(std::path::Path::new(&args[1]), &cell.digest).expect("bundle");
+    let n: usize = args.get(2).and_then(|v| v.parse().ok()).unwrap_or(100);
+    let plans = GraspPlan::all(&cell);
+    let analyser = Analyser::new(&cell, &plans).expect("analyser");
+    let queries = cycle_queries(&cell, &analyser, n, 20261215);
+    let mut times = [Vec::new(), Vec::new(), Vec::new()];
+    let mut stages = [0.0f64; 3];
+    for q in &queries {
+        let world = q.world(&cell, &plans).expect("query world");
+        let problem = q.problem();
+        let t = Instant::now();
+        let plan = plan_motion(
+            &bundle.content.roadmap,
+            &world,
+            &problem,
+            &PlanBudget::default(),
+            &SimplifyParams::default(),
+        );
+        let k = pickcell::motion::queries::QueryKind::ALL
+            .iter()
+            .position(|x| *x == q.kind)
+            .unwrap();
+        times[k].push(t.elapsed().as_secs_f64());
+        stages[0] += plan.query_s;
+        stages[1] += plan.smoothing_s;
+        stages[2] += plan.gate_s;
+    }
+    for (k, t) in times.iter_mut().enumerate() {
+        t.sort_by(f64::total_cmp);
+        println!(
+            "{:?}: median {:.2} ms (all stages)",
+            pickcell::motion::queries::QueryKind::ALL[k],
+            1e3 * t[t.len() / 2]
+        );
+    }
+    println!(
+        "totals: query {:.2} s, smoothing {:.2} s, blend check + gate {:.2} s",
+        stages[0], stages[1], stages[2]
+    );
+}
