@@ -17,7 +17,9 @@ pub use analysis::{
 };
 pub use error::GraspError;
 pub use plan::GraspPlan;
-pub use statistics::{DropParams, PickStatistics, PoseCounts, drop_statistics};
+pub use statistics::{
+    DropParams, PickStatistics, PoseCounts, drop_statistics, random_arrangement, random_drops,
+};
 pub use tool::ToolSolids;
 pub use tool_line::{TOOL_LINE_STEP_M, ToolLineFault, check_tool_line, tool_line_configs};
 pub use validate::{CENTRE_YAWS, GraspValidation, validate_plan};

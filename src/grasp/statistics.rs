@@ -165,21 +165,22 @@ pub fn drop_statistics(
         ..PickStatistics::default()
     };
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-    let half = [
-        cell.file.light_table.inner_size_mm[0] * 0.5e-3,
-        cell.file.light_table.inner_size_mm[1] * 0.5e-3,
-    ];
     for scene in 0..params.scenes {
-        let drops: Vec<(usize, Isometry3<f64>)> = (0..params.parts_per_scene)
-            .map(|_| {
-                let pose = draw_pose(&mut rng, cell);
-                let x = rng.random_range(-half[0]..half[0]);
-                let y = rng.random_range(-half[1]..half[1]);
-                let yaw = rng.random_range(0.0..std::f64::consts::TAU);
-                (pose, cell.part_at(x, y, yaw, pose))
-            })
-            .collect();
-        let objects = classify(cell, &drops, params.touch_distance_m, &mut stats);
+        let drops = random_drops(cell, params.parts_per_scene, &mut rng);
+        let classified = classify(cell, &drops, params.touch_distance_m);
+        for ((pose, _), (_, class)) in drops.iter().zip(&classified) {
+            stats.total += 1;
+            stats.per_pose[*pose].dropped += 1;
+            match class {
+                DropClass::Tangled => stats.tangled += 1,
+                DropClass::OnWall => stats.on_wall += 1,
+                DropClass::Apart => {
+                    stats.identified += 1;
+                    stats.per_pose[*pose].identified += 1;
+                }
+            }
+        }
+        let objects: Vec<TableObject> = classified.into_iter().map(|(o, _)| o).collect();
         let candidates = analyser.analyse(cell, &objects);
         let mut any = false;
         for ((_, outcome), (pose, _)) in candidates.outcomes.iter().zip(&drops) {
@@ -226,14 +227,61 @@ fn draw_pose(rng: &mut ChaCha8Rng, cell: &Cell) -> usize {
     poses.len() - 1
 }
 
+/// How a dropped part lies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DropClass {
+    /// Touching or overlapping another part.
+    Tangled,
+    /// Touching a wall (and no other part).
+    OnWall,
+    Apart,
+}
+
+/// `count` parts dropped on the table: each in a stable pose drawn with the poses'
+/// probabilities, at a uniformly random place of the inner area and yaw. (pose index,
+/// `T_base_part`) per part.
+pub fn random_drops(
+    cell: &Cell,
+    count: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<(usize, Isometry3<f64>)> {
+    let half = [
+        cell.file.light_table.inner_size_mm[0] * 0.5e-3,
+        cell.file.light_table.inner_size_mm[1] * 0.5e-3,
+    ];
+    (0..count)
+        .map(|_| {
+            let pose = draw_pose(rng, cell);
+            let x = rng.random_range(-half[0]..half[0]);
+            let y = rng.random_range(-half[1]..half[1]);
+            let yaw = rng.random_range(0.0..std::f64::consts::TAU);
+            (pose, cell.part_at(x, y, yaw, pose))
+        })
+        .collect()
+}
+
+/// `count` random drops as the vision would report them (see [`random_drops`] and the
+/// module doc): an arrangement for the grasp analysis.
+pub fn random_arrangement(
+    cell: &Cell,
+    count: usize,
+    touch_distance_m: f64,
+    rng: &mut ChaCha8Rng,
+) -> Vec<TableObject> {
+    let drops = random_drops(cell, count, rng);
+    classify(cell, &drops, touch_distance_m)
+        .into_iter()
+        .map(|(o, _)| o)
+        .collect()
+}
+
 /// The objects as the vision would report them: parts apart from the others and from the
-/// walls identified, the rest obstacles (their hulls). Counts them into `stats`.
+/// walls identified, the rest obstacles (their hulls).
 fn classify(
     cell: &Cell,
     drops: &[(usize, Isometry3<f64>)],
     touch_m: f64,
-    stats: &mut PickStatistics,
-) -> Vec<TableObject> {
+) -> Vec<(TableObject, DropClass)> {
     let hull = cell.part.hull.support_map();
     let poses: Vec<_> = drops.iter().map(|(_, t)| pose_from_iso(t)).collect();
     let walls: Vec<_> = cell
@@ -246,32 +294,30 @@ fn classify(
         .iter()
         .enumerate()
         .map(|(i, (pose, t_base_part))| {
-            stats.total += 1;
-            stats.per_pose[*pose].dropped += 1;
             let touches_part = (0..drops.len())
                 .any(|j| j != i && within(&poses[i], hull, &poses[j], hull, touch_m));
             let on_wall = walls
                 .iter()
                 .any(|w| within(&poses[i], hull, &w.pose, w.shape.support_map(), touch_m));
-            let kind = if touches_part || on_wall {
-                if touches_part {
-                    stats.tangled += 1;
-                } else {
-                    stats.on_wall += 1;
-                }
-                ObjectKind::Obstacle {
-                    shape: cell.part.hull.clone(),
-                    t_base_obstacle: *t_base_part,
-                }
+            let class = if touches_part {
+                DropClass::Tangled
+            } else if on_wall {
+                DropClass::OnWall
             } else {
-                stats.identified += 1;
-                stats.per_pose[*pose].identified += 1;
+                DropClass::Apart
+            };
+            let kind = if class == DropClass::Apart {
                 ObjectKind::Part {
                     stable_pose: *pose,
                     t_base_part: *t_base_part,
                 }
+            } else {
+                ObjectKind::Obstacle {
+                    shape: cell.part.hull.clone(),
+                    t_base_obstacle: *t_base_part,
+                }
             };
-            TableObject { id: i, kind }
+            (TableObject { id: i, kind }, class)
         })
         .collect()
 }
