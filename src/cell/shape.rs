@@ -158,6 +158,17 @@ impl Obb {
         }
     }
 
+    /// The distance from `p` to the box (0 inside), metres.
+    pub fn distance_to_point(&self, p: DVec3) -> f64 {
+        let d = p - self.centre;
+        let local = DVec3::new(
+            d.dot(self.axes.x_axis),
+            d.dot(self.axes.y_axis),
+            d.dot(self.axes.z_axis),
+        );
+        (local.abs() - self.half).max(DVec3::ZERO).length()
+    }
+
     fn radius_along(&self, axis: DVec3) -> f64 {
         self.half.x * axis.dot(self.axes.x_axis).abs()
             + self.half.y * axis.dot(self.axes.y_axis).abs()

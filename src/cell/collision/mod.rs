@@ -10,6 +10,7 @@ mod gjk;
 mod motion;
 mod posed;
 mod query;
+mod sweep;
 
 use std::sync::Arc;
 
@@ -125,6 +126,16 @@ impl MotionCheck {
 /// Two indices: (body, obstacle) or (body, body).
 pub type IndexPair = (u16, u16);
 
+/// What changes a checked pair's distance during a motion: one body, moved by some joints
+/// relative to the pair's other member (every joint up to its link when the other member is
+/// an obstacle, the joints between the two links when it is a body of the arm).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Mover {
+    body: u16,
+    /// Bit `j` set: joint `j` moves `body` relative to the other member.
+    joints: u8,
+}
+
 /// Which pairs of solids are checked: built once from the bodies, obstacles and allow-list.
 #[derive(Debug, Clone, Default)]
 struct PairLists {
@@ -132,6 +143,11 @@ struct PairLists {
     body_obstacle: Vec<IndexPair>,
     /// (proximal body, distal body) on different links
     body_body: Vec<IndexPair>,
+    /// The distinct movers of all pairs: motion bounds are computed once per mover, not per
+    /// pair (19 bodies make 376 pairs but some 60 movers).
+    movers: Vec<Mover>,
+    /// Per pair number (body-obstacle first), its index in `movers`.
+    pair_mover: Vec<u16>,
 }
 
 /// The world the robot moves in. Cloning is cheap (the solids are shared).
@@ -215,6 +231,34 @@ impl CollisionWorld {
                     pairs.body_body.push((i as u16, j as u16));
                 }
             }
+        }
+        let joints_to = |link: usize, after: Option<usize>| -> u8 {
+            (0..6)
+                .filter(|&j| {
+                    self.joint_links[j] <= link && after.is_none_or(|a| self.joint_links[j] > a)
+                })
+                .fold(0u8, |m, j| m | (1 << j))
+        };
+        let to_obstacles = pairs.body_obstacle.iter().map(|&(b, _)| Mover {
+            body: b,
+            joints: joints_to(self.bodies[usize::from(b)].link, None),
+        });
+        let between = pairs.body_body.iter().map(|&(a, b)| Mover {
+            body: b,
+            joints: joints_to(
+                self.bodies[usize::from(b)].link,
+                Some(self.bodies[usize::from(a)].link),
+            ),
+        });
+        for mover in to_obstacles.chain(between).collect::<Vec<_>>() {
+            let index = match pairs.movers.iter().position(|m| *m == mover) {
+                Some(i) => i,
+                None => {
+                    pairs.movers.push(mover);
+                    pairs.movers.len() - 1
+                }
+            };
+            pairs.pair_mover.push(index as u16);
         }
         self.pairs = pairs;
     }

@@ -15,19 +15,50 @@
 //! "movement = d - keep" for the better bound; it is examined again only then. That
 //! resolution follows from the geometry, not from a fixed joint step, and thin obstacles
 //! cannot be tunnelled through.
+//!
+//! [`Body::reach_m_per_rad`]: super::Body::reach_m_per_rad
 
-use super::posed::Posed;
-use super::{Body, CollisionPair, CollisionWorld, MotionCheck};
+use parry3d_f64::glamx::DVec3;
+
+use super::gjk::{Goal, Hinted, bound_distance};
+use super::sweep::{EdgeBounds, Snapshot};
+use super::{CollisionPair, CollisionWorld, MotionCheck};
 use crate::kinematics::JointVector;
 
 /// Below this advance per step a motion check would crawl: it gives up and reports the motion
 /// as not provably free.
 const MIN_ADVANCE_M: f64 = 1.0e-4;
-/// Fraction of a motion below which the exact distance is computed rather than stepping on a
-/// bounding-box bound (the exact distance is larger, so it allows a longer step).
-const CHEAP_STEP: f64 = 0.02;
+/// Fraction of a motion below which a tighter distance bound is computed rather than stepping
+/// on a cheaper one (the tighter bound is larger, so it allows a longer step).
+const CHEAP_STEP: f64 = 0.05;
+/// GJK stops once its bounds on a distance agree to this fraction of the room they leave.
+const PRECISION: f64 = 0.1;
+/// A pair examined before is settled by GJK's first bound that allows this fraction of its
+/// previous step.
+const REPEAT_STEP: f64 = 0.8;
 /// Evaluations of the robot pose allowed in one motion check before it gives up.
 const MAX_MOTION_EVALUATIONS: u32 = 200_000;
+
+/// One checked pair during a motion check.
+#[derive(Clone, Copy)]
+struct PairState {
+    /// The pair keeps `keep` until this time: examine it again then.
+    due: f64,
+    /// The separating direction found last (cell frame, first member towards the second).
+    dir: DVec3,
+    /// Where the support searches of the two members ended last.
+    hints: [u32; 2],
+    /// The step GJK's bound allowed last time (0 before).
+    step: f64,
+}
+
+/// What examining a pair at one pose gives.
+enum Exam {
+    /// Its distance bound and the step it allows.
+    Clear { step: f64, room: f64 },
+    /// Closer than the margin.
+    Collides,
+}
 
 impl CollisionWorld {
     /// Checks the straight joint-space motion `q0 -> q1`: every examined pose keeps
@@ -44,11 +75,19 @@ impl CollisionWorld {
             };
         }
         let margin = margin_m;
-        let keep = margin * 0.5;
-        let sweep = self.pair_sweeps(q0, q1);
-        let local = self.pair_local_terms(q0, q1);
-        let bodies_of: Vec<u32> = (0..sweep.len()).map(|p| self.pair_body_mask(p)).collect();
-        let mut due = vec![0.0f64; sweep.len()];
+        let edge = EdgeBounds::new(self, q0, q1);
+        let mut snap = Snapshot::new(self, CHEAP_STEP);
+        let mut state = vec![
+            PairState {
+                due: 0.0,
+                dir: DVec3::ZERO,
+                hints: [0, 0],
+                step: 0.0,
+            };
+            self.pair_total()
+        ];
+        // pairs not yet proven clear to the end of the motion
+        let mut active: Vec<u16> = (0..self.pair_total() as u16).collect();
         let mut t = 0.0f64;
         // Pairs due before `horizon` are examined together with the one due now: examining
         // early is always safe and saves evaluating the arm at many close times.
@@ -60,138 +99,171 @@ impl CollisionWorld {
                 return MotionCheck::Undecided { t, evaluations };
             }
             let q: JointVector = std::array::from_fn(|j| q0[j] + (q1[j] - q0[j]) * t);
-            let needed = due
-                .iter()
-                .zip(&bodies_of)
-                .filter(|(next, _)| **next <= horizon)
-                .fold(0u32, |m, (_, b)| m | b);
-            let posed = self.pose_some_bodies(&q, needed, true);
-            for (p, next) in due.iter_mut().enumerate() {
-                if *next > horizon {
-                    continue;
+            snap.set(self, &q, t);
+            let mut next_t = f64::INFINITY;
+            let mut k = 0;
+            while k < active.len() {
+                let p = usize::from(active[k]);
+                let s = &mut state[p];
+                if s.due <= horizon {
+                    let m = usize::from(self.pairs.pair_mover[p]);
+                    if edge.still(m) {
+                        s.due = f64::INFINITY;
+                    } else {
+                        match self.examine(&mut snap, &edge, p, s, margin) {
+                            Exam::Collides => {
+                                return MotionCheck::Collides {
+                                    t,
+                                    pair: self.pair_names(p),
+                                    evaluations,
+                                };
+                            }
+                            Exam::Clear { room, .. } if room < MIN_ADVANCE_M => {
+                                return MotionCheck::Undecided { t, evaluations };
+                            }
+                            Exam::Clear { step, .. } => s.due = s.due.max(t + step),
+                        }
+                    }
                 }
-                let pair = self.pair_view(&posed, p);
-                let (rate, growth) = local[p].rate_and_growth(&posed, &self.bodies);
-                let bound = pair.lower_bound();
-                let cheap = bound >= margin && bound - keep >= CHEAP_STEP * rate.min(sweep[p]);
-                let d = if cheap { bound } else { pair.distance() };
-                if d < margin {
-                    return MotionCheck::Collides {
-                        t,
-                        pair: pair.names(),
-                        evaluations,
-                    };
-                }
-                *next = if sweep[p] <= 0.0 {
-                    f64::INFINITY
-                } else if d - keep < MIN_ADVANCE_M {
-                    return MotionCheck::Undecided { t, evaluations };
+                if s.due > 1.0 {
+                    active.swap_remove(k);
                 } else {
-                    let room = d - keep;
-                    let global = room / sweep[p];
-                    let local = 2.0 * room / (rate + (rate * rate + 2.0 * growth * room).sqrt());
-                    t + global.max(local)
-                };
+                    next_t = next_t.min(s.due);
+                    k += 1;
+                }
             }
-            let next_t = due.iter().copied().fold(f64::INFINITY, f64::min);
-            if next_t > 1.0 {
+            if active.is_empty() {
                 return MotionCheck::Free { evaluations };
             }
-            horizon = next_t + 0.5 * (next_t - t);
+            horizon = next_t + 1.0 * (next_t - t);
             t = next_t;
         }
     }
 
-    /// Per checked pair, the distal body, the joints that move it relative to the other member,
-    /// and the growth term `B` of the local bound (see the module doc).
-    fn pair_local_terms(&self, q0: &JointVector, q1: &JointVector) -> Vec<LocalTerms> {
-        let dq: [f64; 6] = std::array::from_fn(|j| (q1[j] - q0[j]).abs());
-        let terms = |after_link: Option<usize>, b: usize| {
-            let body = &self.bodies[b];
-            let joints: [bool; 6] = std::array::from_fn(|j| {
-                self.joint_links[j] <= body.link
-                    && after_link.is_none_or(|a| self.joint_links[j] > a)
-            });
-            // the lever of joint j grows as the later joints move the body relative to its axis
-            let growth = (0..6)
-                .filter(|&j| joints[j])
-                .map(|j| {
-                    dq[j]
-                        * (j + 1..6)
-                            .filter(|&k| joints[k])
-                            .map(|k| body.reach_m_per_rad[k] * dq[k])
-                            .sum::<f64>()
-                })
-                .sum();
-            LocalTerms {
-                body: b,
-                joints,
-                dq,
-                growth,
+    /// Examines pair `p` at the snapshot's pose: the cheapest distance bound that
+    /// allows a useful step, or a collision.
+    fn examine(
+        &self,
+        snap: &mut Snapshot,
+        edge: &EdgeBounds,
+        p: usize,
+        s: &mut PairState,
+        margin: f64,
+    ) -> Exam {
+        let keep = 0.5 * margin;
+        let m = usize::from(self.pairs.pair_mover[p]);
+        let now = snap.mover(self, edge, m);
+        let clear = |lower: f64| Exam::Clear {
+            step: edge.step(m, now.rate, lower - keep),
+            room: lower - keep,
+        };
+        // a step of CHEAP_STEP or one to the end of the motion is long enough
+        let enough =
+            |lower: f64| lower >= margin && lower - keep >= now.to_finish.min(now.in_cheap_step);
+        let warm = s.dir != DVec3::ZERO;
+        let n_bo = self.pairs.body_obstacle.len();
+        // the two solids, as (shape, pose), and the best lower bound so far
+        let (a_shape, a_pose, b_shape, b_pose, lower) = if p < n_bo {
+            let (b, o) = self.pairs.body_obstacle[p];
+            let (b, o) = (usize::from(b), usize::from(o));
+            let (body, obstacle) = (&self.bodies[b], &self.obstacles[o]);
+            let mut lower =
+                obstacle.obb.distance_to_point(snap.centre(self, edge, b)) - body.sphere_radius_m;
+            if enough(lower) {
+                return clear(lower);
             }
+            if !warm {
+                let (obb, aabb) = snap.boxes(self, b);
+                let d = aabb.distance(&obstacle.aabb);
+                lower = lower.max(if d > 0.0 {
+                    d
+                } else {
+                    obb.separation(&obstacle.obb)
+                });
+                if enough(lower) {
+                    return clear(lower);
+                }
+            }
+            (
+                &*body.shape,
+                *snap.pose(self, b),
+                &*obstacle.shape,
+                obstacle.pose,
+                lower,
+            )
+        } else {
+            let (a, b) = self.pairs.body_body[p - n_bo];
+            let (a, b) = (usize::from(a), usize::from(b));
+            let (body_a, body_b) = (&self.bodies[a], &self.bodies[b]);
+            let mut lower = (snap.centre(self, edge, a) - snap.centre(self, edge, b)).length()
+                - body_a.sphere_radius_m
+                - body_b.sphere_radius_m;
+            if enough(lower) {
+                return clear(lower);
+            }
+            if !warm {
+                let (obb_a, aabb_a) = snap.boxes(self, a);
+                let (obb_a, aabb_a) = (*obb_a, *aabb_a);
+                let (obb_b, aabb_b) = snap.boxes(self, b);
+                let d = aabb_a.distance(aabb_b);
+                lower = lower.max(if d > 0.0 { d } else { obb_a.separation(obb_b) });
+                if enough(lower) {
+                    return clear(lower);
+                }
+            }
+            (
+                &*body_a.shape,
+                *snap.pose(self, a),
+                &*body_b.shape,
+                *snap.pose(self, b),
+                lower,
+            )
         };
-        let to_obstacles = self
-            .pairs
-            .body_obstacle
-            .iter()
-            .map(|&(b, _)| terms(None, usize::from(b)));
-        let between = self
-            .pairs
-            .body_body
-            .iter()
-            .map(|&(a, b)| terms(Some(self.bodies[usize::from(a)].link), usize::from(b)));
-        to_obstacles.chain(between).collect()
-    }
-
-    /// Per checked pair, a bound on how much its distance can change over the motion.
-    fn pair_sweeps(&self, q0: &JointVector, q1: &JointVector) -> Vec<f64> {
-        let dq: [f64; 6] = std::array::from_fn(|j| (q1[j] - q0[j]).abs());
-        let body_sweep = |b: &Body| -> f64 { (0..6).map(|j| b.reach_m_per_rad[j] * dq[j]).sum() };
-        // b's points as seen from a's link move only through the joints between them.
-        let relative_sweep = |a: &Body, b: &Body| -> f64 {
-            (0..6)
-                .filter(|&j| self.joint_links[j] > a.link && self.joint_links[j] <= b.link)
-                .map(|j| b.reach_m_per_rad[j] * dq[j])
-                .sum()
+        // Enough for GJK: a step to the end, or, when the pair was examined before, nearly as
+        // long a step as last time (its distance bound then was tight).
+        let wanted = if warm {
+            now.to_finish
+                .min(edge.movement(m, now.rate, REPEAT_STEP * s.step))
+        } else {
+            now.to_finish
         };
-        let to_obstacles = self
-            .pairs
-            .body_obstacle
-            .iter()
-            .map(|&(b, _)| body_sweep(&self.bodies[usize::from(b)]));
-        let between_bodies = self.pairs.body_body.iter().map(|&(a, b)| {
-            relative_sweep(&self.bodies[usize::from(a)], &self.bodies[usize::from(b)])
-        });
-        to_obstacles.chain(between_bodies).collect()
-    }
-}
-
-/// What the local bound of one pair needs besides the configuration.
-struct LocalTerms {
-    /// The body whose motion changes the pair's distance (the distal one).
-    body: usize,
-    /// The joints that move it relative to the pair's other member.
-    joints: [bool; 6],
-    /// `|q1_j - q0_j|`.
-    dq: [f64; 6],
-    /// `B`: how fast the levers can grow, per unit of the motion parameter.
-    growth: f64,
-}
-
-impl LocalTerms {
-    /// `A` (today's levers times `|dq|`) and `B` at the posed configuration.
-    fn rate_and_growth(&self, posed: &Posed, bodies: &[Body]) -> (f64, f64) {
-        let body = &bodies[self.body];
-        let centre = posed.poses[self.body].transform_point(body.sphere_centre);
-        let rate = (0..6)
-            .filter(|&j| self.joints[j])
-            .map(|j| {
-                let (point, dir) = posed.axes[j];
-                let off = centre - point;
-                let lever = (off - dir * off.dot(dir)).length() + body.sphere_radius_m;
-                lever * self.dq[j]
-            })
-            .sum();
-        (rate, self.growth)
+        let (ga, gb) = (
+            Hinted::new(a_shape, s.hints[0]),
+            Hinted::new(b_shape, s.hints[1]),
+        );
+        let found = bound_distance(
+            &a_pose,
+            &ga,
+            &b_pose,
+            &gb,
+            s.dir,
+            Goal {
+                enough: (keep + wanted).max(margin),
+                below: margin,
+                keep,
+                precision: PRECISION,
+            },
+        );
+        s.dir = found.dir;
+        s.hints = [ga.hint(), gb.hint()];
+        let lower = lower.max(found.lower);
+        let exam = if lower >= margin {
+            clear(lower)
+        } else if found.upper < margin {
+            Exam::Collides
+        } else {
+            // between the bounds: settle it with the exact distance, as a configuration check
+            let d = super::distance(
+                &a_pose,
+                a_shape.support_map(),
+                &b_pose,
+                b_shape.support_map(),
+            );
+            if d < margin { Exam::Collides } else { clear(d) }
+        };
+        if let Exam::Clear { step, .. } = exam {
+            s.step = step;
+        }
+        exam
     }
 }

@@ -15,8 +15,6 @@ pub(super) struct Posed {
     pub poses: [Pose; MAX_BODIES],
     pub boxes: [Aabb; MAX_BODIES],
     pub obbs: [Obb; MAX_BODIES],
-    /// Each joint's axis in the cell frame: a point on it and its unit direction.
-    pub axes: [(DVec3, DVec3); 6],
 }
 
 /// The two solids of one checked pair at one configuration.
@@ -64,23 +62,6 @@ impl PairView<'_> {
 impl CollisionWorld {
     /// Every body posed at `q` (the world holds at most [`MAX_BODIES`]).
     pub(super) fn pose_bodies(&self, q: &JointVector) -> Posed {
-        self.pose_some_bodies(q, u32::MAX, false)
-    }
-
-    /// Bit `i` set: body `i` takes part in pair `p` (for posing only the bodies needed).
-    pub(super) fn pair_body_mask(&self, p: usize) -> u32 {
-        let n_bo = self.pairs.body_obstacle.len();
-        if p < n_bo {
-            1 << self.pairs.body_obstacle[p].0
-        } else {
-            let (a, b) = self.pairs.body_body[p - n_bo];
-            (1 << a) | (1 << b)
-        }
-    }
-
-    /// The bodies whose bit is set in `mask` posed at `q` (the others are left at identity),
-    /// and the joint axes if `with_axes` (motion checks need them, configuration checks not).
-    pub(super) fn pose_some_bodies(&self, q: &JointVector, mask: u32, with_axes: bool) -> Posed {
         let mut frames = [Isometry3::identity(); MAX_LINKS];
         let n = self.chain.link_names().len().min(MAX_LINKS);
         self.chain.fk_links(q, &mut frames[..n]);
@@ -98,19 +79,8 @@ impl CollisionWorld {
             poses: [Pose::IDENTITY; MAX_BODIES],
             boxes: [empty_box; MAX_BODIES],
             obbs: [empty_obb; MAX_BODIES],
-            axes: std::array::from_fn(|j| {
-                if !with_axes {
-                    return (DVec3::ZERO, DVec3::Z);
-                }
-                let (link, point, dir) = self.joint_axes[j];
-                let pose = pose_from_iso(&frames[link]);
-                (pose.transform_point(point), pose.rotation * dir)
-            }),
         };
         for (i, b) in self.bodies.iter().enumerate() {
-            if mask & (1 << i) == 0 {
-                continue;
-            }
             let pose = *link_pose[b.link].get_or_insert_with(|| pose_from_iso(&frames[b.link]));
             posed.poses[i] = pose;
             posed.obbs[i] = Obb::of_box(&pose, &b.local_box);
@@ -149,6 +119,28 @@ impl CollisionWorld {
             )
         };
         aabb_a.distance(aabb_b) > margin || obb_a.separated_by(obb_b, margin)
+    }
+
+    /// The names of the solids of pair number `p`.
+    pub(super) fn pair_names(&self, p: usize) -> CollisionPair {
+        let n_bo = self.pairs.body_obstacle.len();
+        let (a, b) = if p < n_bo {
+            let (b, o) = self.pairs.body_obstacle[p];
+            (
+                &self.bodies[usize::from(b)].name,
+                &self.obstacles[usize::from(o)].name,
+            )
+        } else {
+            let (a, b) = self.pairs.body_body[p - n_bo];
+            (
+                &self.bodies[usize::from(a)].name,
+                &self.bodies[usize::from(b)].name,
+            )
+        };
+        CollisionPair {
+            a: a.clone(),
+            b: b.clone(),
+        }
     }
 
     /// Pair number `p` at the configuration `posed` (body-obstacle pairs first).
