@@ -562,3 +562,138 @@ fn gjk_distance_matches_brute_force_on_long_thin_solids_millimetres_apart() {
     }
     println!("worst GJK error {worst:e} m");
 }
+
+/// Straight joint-space edges of `length_rad` from collision-free starts drawn within the
+/// joint limits (the benchmark's kind of edge).
+fn edges_from_free_starts(
+    cell: &Cell,
+    n: usize,
+    length_rad: f64,
+    seed: u64,
+) -> Vec<(JointVector, JointVector)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let limits = &cell.robot.limits;
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let q0: JointVector =
+            std::array::from_fn(|j| rng.random_range(limits[j].lower_rad..limits[j].upper_rad));
+        if !cell.world.is_free(&q0, cell.safety_distance_m) {
+            continue;
+        }
+        let dir: [f64; 6] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+        let norm = dir.iter().map(|v| v * v).sum::<f64>().sqrt();
+        out.push((
+            q0,
+            std::array::from_fn(|j| q0[j] + dir[j] / norm * length_rad),
+        ));
+    }
+    out
+}
+
+#[test]
+fn no_edge_judged_free_collides_under_dense_sampling_at_half_the_margin() {
+    // The reference: 2000 poses along each edge, each checked on its own with first_collision
+    // at half the margin (a configuration check, no motion bound involved).
+    let cell = cell();
+    let world = &cell.world;
+    let margin = cell.safety_distance_m;
+    let seed = 77;
+    println!("seed {seed}");
+    let edges = edges_from_free_starts(&cell, 300, 1.0, seed);
+    let (mut free, mut collides, mut undecided, mut reference_free) = (0, 0, 0, 0);
+    for (q0, q1) in &edges {
+        let verdict = world.check_motion(q0, q1, margin);
+        let n = 2000;
+        let hit = (0..=n).find_map(|i| {
+            let t = i as f64 / n as f64;
+            let q: JointVector = std::array::from_fn(|j| q0[j] + (q1[j] - q0[j]) * t);
+            world
+                .first_collision(&q, margin * 0.5)
+                .map(|pair| (t, pair))
+        });
+        if hit.is_none() {
+            reference_free += 1;
+        }
+        match verdict {
+            MotionCheck::Free { .. } => {
+                free += 1;
+                assert!(
+                    hit.is_none(),
+                    "judged free, but {hit:?} under dense sampling ({q0:?} -> {q1:?})"
+                );
+            }
+            MotionCheck::Collides { .. } => collides += 1,
+            MotionCheck::Undecided { .. } => undecided += 1,
+        }
+    }
+    println!(
+        "{free} free, {collides} collide, {undecided} undecided; {reference_free} free under \
+         dense sampling at half the margin"
+    );
+    assert!(
+        free > 100 && collides > 30,
+        "{free} free, {collides} collide"
+    );
+    // the margin between "examined" (full margin) and "in between" (half) leaves some edges
+    // free under sampling that the check cannot call free, but not many
+    assert!(reference_free - free <= reference_free / 10);
+}
+
+#[test]
+fn distance_maps_never_exceed_the_exact_distance() {
+    // Every checked pair of arm bodies with one or two joints between them has maps; their
+    // floor at a configuration must not exceed parry's exact GJK distance there, and for the
+    // base and the shoulder end of the upper arm (always 1-2 cm apart) it must be useful.
+    use pickcell::cell::collision::distance;
+    use pickcell::cell::shape::pose_from_iso;
+    let cell = cell();
+    let world = &cell.world;
+    let chain = world.chain();
+    let bodies = world.bodies();
+    let (_, body_pairs) = world.checked_pairs();
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (mut mapped, mut useful) = (0, 0);
+    for &(a, b) in body_pairs {
+        let (a, b) = (usize::from(a), usize::from(b));
+        if world.mapped_distance_floor(a, b, &[0.0; 6]).is_none() {
+            continue;
+        }
+        mapped += 1;
+        let mut floors = Vec::new();
+        for _ in 0..400 {
+            let q: JointVector = std::array::from_fn(|_| rng.random_range(-6.3..6.3));
+            let floor = world.mapped_distance_floor(a, b, &q).unwrap();
+            let pa = pose_from_iso(&chain.fk(&q, bodies[a].link));
+            let pb = pose_from_iso(&chain.fk(&q, bodies[b].link));
+            let exact = distance(
+                &pa,
+                bodies[a].shape.support_map(),
+                &pb,
+                bodies[b].shape.support_map(),
+            );
+            assert!(
+                floor <= exact + 1e-9,
+                "{} | {}: floor {floor} above the distance {exact} at {q:?}",
+                bodies[a].name,
+                bodies[b].name
+            );
+            floors.push((floor, exact));
+        }
+        if bodies[a].name == "base_link_inertia" && bodies[b].name.starts_with("upper_arm_link") {
+            let clear = floors.iter().filter(|(f, _)| *f >= 0.002).count();
+            let close = floors.iter().filter(|(_, d)| *d >= 0.006).count();
+            println!(
+                "{} | {}: floor >= 2 mm at {clear}, distance >= 6 mm at {close} of 400",
+                bodies[a].name, bodies[b].name
+            );
+            if close > 200 && clear * 10 >= close * 8 {
+                useful += 1;
+            }
+        }
+    }
+    assert!(mapped >= 5, "only {mapped} pairs have maps");
+    assert!(
+        useful >= 1,
+        "the base / upper arm maps do not clear the half margin"
+    );
+}

@@ -231,3 +231,55 @@ pub fn pose_from_iso(iso: &Isometry3<f64>) -> Pose {
 pub fn vec_from_point(p: &Point3<f64>) -> DVec3 {
     DVec3::new(p.x, p.y, p.z)
 }
+
+#[cfg(test)]
+mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    #[test]
+    fn point_to_box_distance_is_a_lower_bound_reached_by_a_box_point() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..200 {
+            let pose = Pose::from_parts(
+                DVec3::new(rng.random_range(-1.0..1.0), 0.2, -0.3),
+                DQuat::from_euler(
+                    parry3d_f64::glamx::EulerRot::ZYX,
+                    rng.random_range(-3.0..3.0),
+                    rng.random_range(-3.0..3.0),
+                    rng.random_range(-3.0..3.0),
+                ),
+            );
+            let local = LocalBox {
+                centre: DVec3::new(0.05, -0.02, 0.0),
+                half: DVec3::new(0.3, 0.1, 0.02),
+            };
+            let obb = Obb::of_box(&pose, &local);
+            let p = DVec3::new(
+                rng.random_range(-1.5..1.5),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let d = obb.distance_to_point(p);
+            // a grid of points of the box: none closer than d, the closest within a cell of it
+            let mut nearest = f64::INFINITY;
+            let n = 24;
+            for i in 0..=n {
+                for j in 0..=n {
+                    for k in 0..=n {
+                        let f = |c: usize| 2.0 * c as f64 / n as f64 - 1.0;
+                        let x = pose.transform_point(
+                            local.centre + local.half * DVec3::new(f(i), f(j), f(k)),
+                        );
+                        nearest = nearest.min((x - p).length());
+                    }
+                }
+            }
+            let cell = (local.half * (2.0 / n as f64)).length();
+            assert!(d <= nearest + 1e-12, "{d} > {nearest}");
+            assert!(nearest - d <= cell, "{d} vs {nearest}");
+        }
+    }
+}

@@ -179,3 +179,92 @@ pub fn bound_distance<G1: SupportMap + ?Sized, G2: SupportMap + ?Sized>(
         dir: pos1.rotation * best,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Point3;
+    use parry3d_f64::glamx::DQuat;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    #[test]
+    fn goal_directed_bounds_enclose_the_exact_distance() {
+        // random hulls at random poses, apart and overlapping; parry's exact GJK distance is
+        // the reference, and the bounds must hold whatever the start direction and goal
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let cloud = |rng: &mut ChaCha8Rng| -> Vec<Point3<f64>> {
+            (0..20)
+                .map(|_| {
+                    Point3::new(
+                        rng.random_range(-0.2..0.2),
+                        rng.random_range(-0.05..0.05),
+                        rng.random_range(-0.05..0.05),
+                    )
+                })
+                .collect()
+        };
+        let mut checked = 0;
+        for _ in 0..500 {
+            let (a, b) = (
+                ConvexShape::hull(&cloud(&mut rng)).unwrap(),
+                ConvexShape::hull(&cloud(&mut rng)).unwrap(),
+            );
+            let pose = |rng: &mut ChaCha8Rng, spread: f64| {
+                Pose::from_parts(
+                    DVec3::new(
+                        rng.random_range(-spread..spread),
+                        rng.random_range(-spread..spread),
+                        rng.random_range(-spread..spread),
+                    ),
+                    DQuat::from_euler(
+                        parry3d_f64::glamx::EulerRot::XYZ,
+                        rng.random_range(-3.0..3.0),
+                        rng.random_range(-3.0..3.0),
+                        rng.random_range(-3.0..3.0),
+                    ),
+                )
+            };
+            let (pa, pb) = (pose(&mut rng, 0.05), pose(&mut rng, 0.3));
+            let exact = distance(&pa, a.support_map(), &pb, b.support_map());
+            let dir = DVec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            );
+            let goal = Goal {
+                enough: rng.random_range(0.0..0.3),
+                below: rng.random_range(0.0..0.01),
+                keep: 0.002,
+                precision: rng.random_range(0.0..0.2),
+            };
+            let (ga, gb) = (Hinted::new(&a, 0), Hinted::new(&b, 0));
+            let found = bound_distance(&pa, &ga, &pb, &gb, dir, goal);
+            assert!(found.lower <= exact + 1e-9, "{found:?} vs {exact}");
+            assert!(found.upper >= exact - 1e-9, "{found:?} vs {exact}");
+            // run to convergence, the bounds meet the exact distance
+            let tight = bound_distance(
+                &pa,
+                &ga,
+                &pb,
+                &gb,
+                found.dir,
+                Goal {
+                    enough: f64::INFINITY,
+                    below: f64::NEG_INFINITY,
+                    keep: 0.0,
+                    precision: 1e-6,
+                },
+            );
+            if exact > 1e-3 {
+                assert!(
+                    (tight.lower - exact).abs() < 1e-5 * exact.max(1e-3),
+                    "{tight:?} vs {exact}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 100, "only {checked} separated pairs");
+    }
+}

@@ -7,12 +7,13 @@
 //! is first culled by cheap bounding-box bounds ([`posed`]), then decided by GJK ([`gjk`]).
 
 mod gjk;
+mod joint_map;
 mod motion;
 mod posed;
 mod query;
 mod sweep;
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use nalgebra::Isometry3;
 use parry3d_f64::glamx::DVec3;
@@ -148,6 +149,19 @@ struct PairLists {
     movers: Vec<Mover>,
     /// Per pair number (body-obstacle first), its index in `movers`.
     pair_mover: Vec<u16>,
+    /// Per body-body pair, its distance maps over one joint, built the first time a motion
+    /// check needs GJK on the pair.
+    maps: Vec<MapSlot>,
+}
+
+/// The distance maps of one body-body pair, kept with the solids they were built for so that
+/// rebuilding the pair lists (another gripper opening, another carried part) keeps the maps of
+/// the pairs that did not change.
+#[derive(Debug, Clone)]
+struct MapSlot {
+    solids: [Arc<ConvexShape>; 2],
+    links: [usize; 2],
+    maps: Arc<OnceLock<Vec<joint_map::JointMap>>>,
 }
 
 /// The world the robot moves in. Cloning is cheap (the solids are shared).
@@ -231,6 +245,23 @@ impl CollisionWorld {
                     pairs.body_body.push((i as u16, j as u16));
                 }
             }
+        }
+        for &(a, b) in &pairs.body_body {
+            let (a, b) = (&self.bodies[usize::from(a)], &self.bodies[usize::from(b)]);
+            let same = |m: &&MapSlot| {
+                Arc::ptr_eq(&m.solids[0], &a.shape)
+                    && Arc::ptr_eq(&m.solids[1], &b.shape)
+                    && m.links == [a.link, b.link]
+            };
+            let maps = match self.pairs.maps.iter().find(same) {
+                Some(m) => m.maps.clone(),
+                None => Arc::new(OnceLock::new()),
+            };
+            pairs.maps.push(MapSlot {
+                solids: [a.shape.clone(), b.shape.clone()],
+                links: [a.link, b.link],
+                maps,
+            });
         }
         let joints_to = |link: usize, after: Option<usize>| -> u8 {
             (0..6)

@@ -42,8 +42,6 @@ const MAX_MOTION_EVALUATIONS: u32 = 200_000;
 /// One checked pair during a motion check.
 #[derive(Clone, Copy)]
 struct PairState {
-    /// The pair keeps `keep` until this time: examine it again then.
-    due: f64,
     /// The separating direction found last (cell frame, first member towards the second).
     dir: DVec3,
     /// Where the support searches of the two members ended last.
@@ -75,19 +73,20 @@ impl CollisionWorld {
             };
         }
         let margin = margin_m;
+        let keep = margin * 0.5;
         let edge = EdgeBounds::new(self, q0, q1);
         let mut snap = Snapshot::new(self, CHEAP_STEP);
         let mut state = vec![
             PairState {
-                due: 0.0,
                 dir: DVec3::ZERO,
                 hints: [0, 0],
                 step: 0.0,
             };
             self.pair_total()
         ];
-        // pairs not yet proven clear to the end of the motion
-        let mut active: Vec<u16> = (0..self.pair_total() as u16).collect();
+        // pairs not yet proven clear to the end of the motion, with the time each is clear
+        // until (kept together: every pose scans them all)
+        let mut active: Vec<(f64, u16)> = (0..self.pair_total() as u16).map(|p| (0.0, p)).collect();
         let mut t = 0.0f64;
         // Pairs due before `horizon` are examined together with the one due now: examining
         // early is always safe and saves evaluating the arm at many close times.
@@ -103,14 +102,17 @@ impl CollisionWorld {
             let mut next_t = f64::INFINITY;
             let mut k = 0;
             while k < active.len() {
-                let p = usize::from(active[k]);
-                let s = &mut state[p];
-                if s.due <= horizon {
+                let (mut due, p) = active[k];
+                if due <= horizon {
+                    let p = usize::from(p);
                     let m = usize::from(self.pairs.pair_mover[p]);
+                    let mapped = self.mapped_until(p, q0, q1, t, keep);
                     if edge.still(m) {
-                        s.due = f64::INFINITY;
+                        due = f64::INFINITY;
+                    } else if mapped > t {
+                        due = due.max(mapped);
                     } else {
-                        match self.examine(&mut snap, &edge, p, s, margin) {
+                        match self.examine(&mut snap, &edge, p, &mut state[p], margin) {
                             Exam::Collides => {
                                 return MotionCheck::Collides {
                                     t,
@@ -121,23 +123,39 @@ impl CollisionWorld {
                             Exam::Clear { room, .. } if room < MIN_ADVANCE_M => {
                                 return MotionCheck::Undecided { t, evaluations };
                             }
-                            Exam::Clear { step, .. } => s.due = s.due.max(t + step),
+                            Exam::Clear { step, .. } => due = due.max(t + step),
                         }
                     }
+                    active[k].0 = due;
                 }
-                if s.due > 1.0 {
+                if due > 1.0 {
                     active.swap_remove(k);
                 } else {
-                    next_t = next_t.min(s.due);
+                    next_t = next_t.min(due);
                     k += 1;
                 }
             }
             if active.is_empty() {
                 return MotionCheck::Free { evaluations };
             }
-            horizon = next_t + 1.0 * (next_t - t);
+            horizon = next_t + (next_t - t);
             t = next_t;
         }
+    }
+
+    /// For a body-body pair whose distance maps are built, the time up to which they prove it
+    /// clear (`t` when they do not, or when there are none).
+    fn mapped_until(&self, p: usize, q0: &JointVector, q1: &JointVector, t: f64, keep: f64) -> f64 {
+        let n_bo = self.pairs.body_obstacle.len();
+        let Some(maps) = p
+            .checked_sub(n_bo)
+            .and_then(|i| self.pairs.maps[i].maps.get())
+        else {
+            return t;
+        };
+        maps.iter()
+            .map(|map| map.clear_until(q0[map.joint], q1[map.joint], t, keep))
+            .fold(t, f64::max)
     }
 
     /// Examines pair `p` at the snapshot's pose: the cheapest distance bound that
@@ -153,9 +171,14 @@ impl CollisionWorld {
         let keep = 0.5 * margin;
         let m = usize::from(self.pairs.pair_mover[p]);
         let now = snap.mover(self, edge, m);
-        let clear = |lower: f64| Exam::Clear {
-            step: edge.step(m, now.rate, lower - keep),
-            room: lower - keep,
+        let clear = |lower: f64| {
+            let room = lower - keep;
+            let step = if room >= now.to_finish {
+                f64::INFINITY
+            } else {
+                edge.step(m, now.rate, room)
+            };
+            Exam::Clear { step, room }
         };
         // a step of CHEAP_STEP or one to the end of the motion is long enough
         let enough =
@@ -227,6 +250,10 @@ impl CollisionWorld {
         } else {
             now.to_finish
         };
+        if let Some(i) = p.checked_sub(n_bo) {
+            // a pair of arm bodies close enough for GJK: worth its distance maps
+            self.joint_maps(i);
+        }
         let (ga, gb) = (
             Hinted::new(a_shape, s.hints[0]),
             Hinted::new(b_shape, s.hints[1]),
