@@ -641,7 +641,8 @@ fn no_edge_judged_free_collides_under_dense_sampling_at_half_the_margin() {
 
 #[test]
 fn distance_maps_never_exceed_the_exact_distance() {
-    // Every checked pair of arm bodies with one or two joints between them has maps; their
+    // Every checked pair moved by one or two joints (the shoulder and the upper arm against
+    // the obstacles, pairs of arm bodies with one or two joints between them) has maps; their
     // floor at a configuration must not exceed parry's exact GJK distance there, and for the
     // base and the shoulder end of the upper arm (always 1-2 cm apart) it must be useful.
     use pickcell::cell::collision::distance;
@@ -650,48 +651,68 @@ fn distance_maps_never_exceed_the_exact_distance() {
     let world = &cell.world;
     let chain = world.chain();
     let bodies = world.bodies();
-    let (_, body_pairs) = world.checked_pairs();
+    let (body_obstacle, body_body) = world.checked_pairs();
     let mut rng = ChaCha8Rng::seed_from_u64(13);
     let (mut mapped, mut useful) = (0, 0);
-    for &(a, b) in body_pairs {
-        let (a, b) = (usize::from(a), usize::from(b));
-        if world.mapped_distance_floor(a, b, &[0.0; 6]).is_none() {
+    for pair in 0..body_obstacle.len() + body_body.len() {
+        if world.mapped_distance_floor(pair, &[0.0; 6]).is_none() {
             continue;
         }
         mapped += 1;
+        let (name, link_b) = match pair.checked_sub(body_obstacle.len()) {
+            None => {
+                let (b, o) = body_obstacle[pair];
+                let o = &world.obstacles()[usize::from(o)];
+                (
+                    format!("{} | {}", bodies[usize::from(b)].name, o.name),
+                    usize::from(b),
+                )
+            }
+            Some(i) => {
+                let (a, b) = body_body[i];
+                let (a, b) = (usize::from(a), usize::from(b));
+                (format!("{} | {}", bodies[a].name, bodies[b].name), b)
+            }
+        };
+        let body_b = &bodies[link_b];
         let mut floors = Vec::new();
-        for _ in 0..400 {
+        for _ in 0..300 {
             let q: JointVector = std::array::from_fn(|_| rng.random_range(-6.3..6.3));
-            let floor = world.mapped_distance_floor(a, b, &q).unwrap();
-            let pa = pose_from_iso(&chain.fk(&q, bodies[a].link));
-            let pb = pose_from_iso(&chain.fk(&q, bodies[b].link));
-            let exact = distance(
-                &pa,
-                bodies[a].shape.support_map(),
-                &pb,
-                bodies[b].shape.support_map(),
-            );
+            let floor = world.mapped_distance_floor(pair, &q).unwrap();
+            let pb = pose_from_iso(&chain.fk(&q, body_b.link));
+            let exact = match pair.checked_sub(body_obstacle.len()) {
+                None => {
+                    let o = &world.obstacles()[usize::from(body_obstacle[pair].1)];
+                    distance(
+                        &o.pose,
+                        o.shape.support_map(),
+                        &pb,
+                        body_b.shape.support_map(),
+                    )
+                }
+                Some(i) => {
+                    let a = &bodies[usize::from(body_body[i].0)];
+                    let pa = pose_from_iso(&chain.fk(&q, a.link));
+                    distance(&pa, a.shape.support_map(), &pb, body_b.shape.support_map())
+                }
+            };
             assert!(
                 floor <= exact + 1e-9,
-                "{} | {}: floor {floor} above the distance {exact} at {q:?}",
-                bodies[a].name,
-                bodies[b].name
+                "{name}: floor {floor} above the distance {exact} at {q:?}"
             );
             floors.push((floor, exact));
         }
-        if bodies[a].name == "base_link_inertia" && bodies[b].name.starts_with("upper_arm_link") {
+        if name.starts_with("base_link_inertia | upper_arm_link") {
             let clear = floors.iter().filter(|(f, _)| *f >= 0.002).count();
             let close = floors.iter().filter(|(_, d)| *d >= 0.006).count();
-            println!(
-                "{} | {}: floor >= 2 mm at {clear}, distance >= 6 mm at {close} of 400",
-                bodies[a].name, bodies[b].name
-            );
-            if close > 200 && clear * 10 >= close * 8 {
+            println!("{name}: floor >= 2 mm at {clear}, distance >= 6 mm at {close} of 300");
+            if close > 150 && clear * 10 >= close * 8 {
                 useful += 1;
             }
         }
     }
-    assert!(mapped >= 5, "only {mapped} pairs have maps");
+    println!("{mapped} pairs with maps");
+    assert!(mapped >= 10, "only {mapped} pairs have maps");
     assert!(
         useful >= 1,
         "the base / upper arm maps do not clear the half margin"

@@ -1,7 +1,8 @@
-//! Distance maps over one joint, for pairs of arm bodies that stay close whatever the motion
-//! (the base and the upper arm's shoulder end, the forearm's wrist end and the second wrist
-//! link: 1-2 cm apart in most configurations, so conservative advancement must take a step
-//! every few centimetres of their relative motion).
+//! Distance maps over one joint, for pairs that stay close whatever the motion (the base and
+//! the upper arm's shoulder end, the forearm's wrist end and the second wrist link: 1-2 cm
+//! apart in most configurations; the shoulder and the worktable it stands on), so that
+//! conservative advancement would take a step every few centimetres of their relative motion.
+//! An obstacle counts as a member before every joint.
 //!
 //! When one joint `k` alone moves body B relative to body A, their distance is a function of
 //! `q_k` only. When two joints do, the first one's turning does not change the distance
@@ -24,6 +25,10 @@ use crate::kinematics::JointVector;
 
 /// Cells per full turn of the joint (0.35 degrees each).
 const CELLS: usize = 1024;
+/// Cells per block of [`JointMap::block_lowest`].
+const BLOCK: usize = 32;
+/// A cell's bound need be no larger than this: beyond it motions are cheap to check anyway.
+const FAR_ENOUGH_M: f64 = 0.3;
 
 /// The convex hull of the solid swept by a convex solid turning about an axis through every
 /// angle, in the solid's frame. Its support point in direction `n` is that of the vertex
@@ -99,6 +104,10 @@ pub(super) struct JointMap {
     pub joint: usize,
     /// Per cell `i` (angles `-pi + i h .. -pi + (i + 1) h`, `h = 2 pi / CELLS`), metres.
     lower: Vec<f64>,
+    /// The smallest bound of each block of [`BLOCK`] cells, to skip good blocks whole.
+    block_lowest: Vec<f64>,
+    /// The smallest bound of all.
+    lowest: f64,
 }
 
 impl JointMap {
@@ -113,72 +122,123 @@ impl JointMap {
     /// joint moves from `from` (t = 0) to `to` (t = 1): `t` itself when the cell at `t` does
     /// not, infinity when every cell to the end does.
     pub fn clear_until(&self, from: f64, to: f64, t: f64, keep: f64) -> f64 {
-        let h = std::f64::consts::TAU / CELLS as f64;
         // NaN counts as not proven
-        let good = |unwrapped: i64| self.lower[unwrapped.rem_euclid(CELLS as i64) as usize] >= keep;
-        let angle = from + (to - from) * t;
-        let mut m = ((angle + std::f64::consts::PI) / h).floor() as i64;
+        if self.lowest >= keep {
+            return f64::INFINITY;
+        }
+        let h = std::f64::consts::TAU / CELLS as f64;
+        let index = |unwrapped: i64| unwrapped.rem_euclid(CELLS as i64) as usize;
+        let cell_of = |angle: f64| ((angle + std::f64::consts::PI) / h).floor() as i64;
+        let good = |m: i64| self.lower[index(m)] >= keep;
+        let block_good = |m: i64| self.block_lowest[index(m) / BLOCK] >= keep;
+        let m = cell_of(from + (to - from) * t);
         if !good(m) {
             return t;
         }
         let rate = to - from;
-        if rate == 0.0 {
-            return f64::INFINITY;
-        }
-        let step = if rate > 0.0 { 1 } else { -1 };
-        for _ in 0..=CELLS {
-            // the boundary of cell m in the direction of motion
-            let boundary = -std::f64::consts::PI + h * (m + i64::from(step > 0)) as f64;
-            let at = (boundary - from) / rate;
-            if at >= 1.0 {
+        let (end, up) = (cell_of(to), rate > 0.0);
+        let mut c = m;
+        // some cell is bad, so this ends within a turn
+        loop {
+            c += if up { 1 } else { -1 };
+            if (up && c > end) || (!up && c < end) || rate == 0.0 {
                 return f64::INFINITY;
             }
-            m += step;
-            if !good(m) {
-                return at.max(t);
+            let i = index(c);
+            if up && i % BLOCK == 0 && block_good(c) {
+                c += BLOCK as i64 - 1;
+            } else if !up && i % BLOCK == BLOCK - 1 && block_good(c) {
+                c -= BLOCK as i64 - 1;
+            } else if !good(c) {
+                // the bad cell's near boundary
+                let boundary = -std::f64::consts::PI + h * (c + i64::from(!up)) as f64;
+                return ((boundary - from) / rate).max(t);
             }
         }
-        // a full turn of good cells: the bound holds at every angle
-        f64::INFINITY
     }
 }
 
 impl CollisionWorld {
-    /// The distance maps of body-body pair number `i` (in the body-body list), built the first
-    /// time they are asked for.
-    pub(super) fn joint_maps(&self, i: usize) -> &[JointMap] {
-        self.pairs.maps[i].maps.get_or_init(|| {
-            let (a, b) = self.pairs.body_body[i];
-            let m = usize::from(self.pairs.pair_mover[self.pairs.body_obstacle.len() + i]);
-            build_maps(
-                self,
-                usize::from(a),
-                usize::from(b),
-                self.pairs.movers[m].joints,
-            )
+    /// The distance maps of pair number `p` (body-obstacle pairs first), built the first time
+    /// they are asked for.
+    pub(super) fn joint_maps(&self, p: usize) -> &[JointMap] {
+        self.pairs.maps[p].maps.get_or_init(|| {
+            let n_bo = self.pairs.body_obstacle.len();
+            let (a, b) = match p.checked_sub(n_bo) {
+                Some(i) => {
+                    let (a, b) = self.pairs.body_body[i];
+                    (Proximal::Body(usize::from(a)), b)
+                }
+                None => {
+                    let (b, o) = self.pairs.body_obstacle[p];
+                    (Proximal::Obstacle(usize::from(o)), b)
+                }
+            };
+            let m = usize::from(self.pairs.pair_mover[p]);
+            build_maps(self, a, usize::from(b), self.pairs.movers[m].joints)
         })
     }
 
-    /// The lower bound the distance maps of the checked pair of bodies `a` (proximal) and `b`
-    /// give on their distance at `q`, metres; `None` when the pair is not checked or has no
-    /// maps (more than two joints between the bodies). Exposed to hold the maps against
-    /// exact distances.
-    pub fn mapped_distance_floor(&self, a: usize, b: usize, q: &JointVector) -> Option<f64> {
-        let i = self
-            .pairs
-            .body_body
-            .iter()
-            .position(|&(x, y)| usize::from(x) == a && usize::from(y) == b)?;
-        self.joint_maps(i)
+    /// The lower bound the distance maps of checked pair number `pair` give on its distance at
+    /// `q`, metres; pairs are numbered as [`Self::checked_pairs`] lists them, body-obstacle
+    /// pairs first. `None` when the pair has no maps (more than two joints move it, or it
+    /// does not exist). Exposed to hold the maps against exact distances.
+    pub fn mapped_distance_floor(&self, pair: usize, q: &JointVector) -> Option<f64> {
+        if pair >= self.pair_total() {
+            return None;
+        }
+        self.joint_maps(pair)
             .iter()
             .map(|map| map.lower_at(q[map.joint]))
             .reduce(f64::max)
     }
 }
 
-/// The maps of body-body pair `(a, b)` moved by the joints in `joints`: one for a single
+/// The first member of a pair: a body of the arm, or an obstacle (the world frame, before
+/// every joint).
+#[derive(Clone, Copy)]
+pub(super) enum Proximal {
+    Body(usize),
+    Obstacle(usize),
+}
+
+impl Proximal {
+    fn shape(self, world: &CollisionWorld) -> &ConvexShape {
+        match self {
+            Proximal::Body(a) => &world.bodies[a].shape,
+            Proximal::Obstacle(o) => &world.obstacles[o].shape,
+        }
+    }
+
+    fn pose(self, world: &CollisionWorld, q: &JointVector) -> Pose {
+        match self {
+            Proximal::Body(a) => pose_from_iso(&world.chain.fk(q, world.bodies[a].link)),
+            Proximal::Obstacle(o) => world.obstacles[o].pose,
+        }
+    }
+
+    /// The axis of joint `j` (the first joint after this member) in its frame.
+    fn axis(self, world: &CollisionWorld, j: usize) -> (DVec3, DVec3) {
+        match self {
+            Proximal::Body(a) => axis_in_body(world, &world.bodies[a], j),
+            Proximal::Obstacle(o) => {
+                let (link, point, dir) = world.joint_axes[j];
+                let t = world.obstacles[o].pose.inverse()
+                    * pose_from_iso(&world.chain.fk(&[0.0; 6], link));
+                (t.transform_point(point), t.rotation * dir)
+            }
+        }
+    }
+}
+
+/// The maps of the pair of `a` and body `b` moved by the joints in `joints`: one for a single
 /// joint, two (A revolved, B revolved) for two, none for more.
-pub(super) fn build_maps(world: &CollisionWorld, a: usize, b: usize, joints: u8) -> Vec<JointMap> {
+pub(super) fn build_maps(
+    world: &CollisionWorld,
+    a: Proximal,
+    b: usize,
+    joints: u8,
+) -> Vec<JointMap> {
     let list: Vec<usize> = (0..6).filter(|j| joints & (1 << j) != 0).collect();
     match list[..] {
         [k] => vec![build(world, a, b, k, None, None)],
@@ -199,27 +259,29 @@ fn axis_in_body(world: &CollisionWorld, body: &Body, j: usize) -> (DVec3, DVec3)
     (t.transform_point(point), t.rotation * dir)
 }
 
-/// The map over joint `k` of body `a` (revolved about joint `rev_a` if given) against body `b`
+/// The map over joint `k` of `a` (revolved about joint `rev_a` if given) against body `b`
 /// (revolved about joint `rev_b` if given).
 fn build(
     world: &CollisionWorld,
-    a: usize,
+    a: Proximal,
     b: usize,
     k: usize,
     rev_a: Option<usize>,
     rev_b: Option<usize>,
 ) -> JointMap {
-    let (body_a, body_b) = (&world.bodies[a], &world.bodies[b]);
-    let revolved = |body: &Body, j: usize| {
-        let (origin, axis) = axis_in_body(world, body, j);
-        Revolved::new(&body.shape, origin, axis)
-    };
+    let body_b = &world.bodies[b];
     let shape_a: Box<dyn SupportMap> = match rev_a {
-        Some(j) => Box::new(revolved(body_a, j)),
-        None => Box::new(HullRef(&body_a.shape)),
+        Some(j) => {
+            let (origin, axis) = a.axis(world, j);
+            Box::new(Revolved::new(a.shape(world), origin, axis))
+        }
+        None => Box::new(HullRef(a.shape(world))),
     };
     let shape_b: Box<dyn SupportMap> = match rev_b {
-        Some(j) => Box::new(revolved(body_b, j)),
+        Some(j) => {
+            let (origin, axis) = axis_in_body(world, body_b, j);
+            Box::new(Revolved::new(&body_b.shape, origin, axis))
+        }
         None => Box::new(HullRef(&body_b.shape)),
     };
     // how fast B's points (or those of its solid of revolution) move per radian of joint k:
@@ -256,7 +318,7 @@ fn build(
         .map(|i| {
             let mut q = [0.0; 6];
             q[k] = -std::f64::consts::PI + (i as f64 + 0.5) * h;
-            let pose_a: Pose = pose_from_iso(&world.chain.fk(&q, body_a.link));
+            let pose_a = a.pose(world, &q);
             let pose_b: Pose = pose_from_iso(&world.chain.fk(&q, body_b.link));
             let found = bound_distance(
                 &pose_a,
@@ -265,7 +327,7 @@ fn build(
                 &*shape_b,
                 dir,
                 Goal {
-                    enough: f64::INFINITY,
+                    enough: FAR_ENOUGH_M,
                     below: f64::NEG_INFINITY,
                     keep: 0.0,
                     precision: 1e-3,
@@ -274,8 +336,18 @@ fn build(
             dir = found.dir;
             found.lower - slack
         })
+        .collect::<Vec<f64>>();
+    let block_lowest: Vec<f64> = lower
+        .chunks(BLOCK)
+        .map(|c| c.iter().copied().fold(f64::INFINITY, f64::min))
         .collect();
-    JointMap { joint: k, lower }
+    let lowest = block_lowest.iter().copied().fold(f64::INFINITY, f64::min);
+    JointMap {
+        joint: k,
+        lower,
+        block_lowest,
+        lowest,
+    }
 }
 
 /// The distance from `p` to the line through `origin` along the unit vector `axis`.

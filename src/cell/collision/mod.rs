@@ -149,17 +149,18 @@ struct PairLists {
     movers: Vec<Mover>,
     /// Per pair number (body-obstacle first), its index in `movers`.
     pair_mover: Vec<u16>,
-    /// Per body-body pair, its distance maps over one joint, built the first time a motion
-    /// check needs GJK on the pair.
+    /// Per pair number, its distance maps over one joint, built the first time a motion check
+    /// finds the pair close.
     maps: Vec<MapSlot>,
 }
 
-/// The distance maps of one body-body pair, kept with the solids they were built for so that
+/// The distance maps of one pair, kept with the solids they were built for so that
 /// rebuilding the pair lists (another gripper opening, another carried part) keeps the maps of
 /// the pairs that did not change.
 #[derive(Debug, Clone)]
 struct MapSlot {
     solids: [Arc<ConvexShape>; 2],
+    /// The members' links (`usize::MAX` for an obstacle).
     links: [usize; 2],
     maps: Arc<OnceLock<Vec<joint_map::JointMap>>>,
 }
@@ -246,20 +247,37 @@ impl CollisionWorld {
                 }
             }
         }
-        for &(a, b) in &pairs.body_body {
-            let (a, b) = (&self.bodies[usize::from(a)], &self.bodies[usize::from(b)]);
+        let solids = |p: usize| -> ([Arc<ConvexShape>; 2], [usize; 2]) {
+            match p.checked_sub(pairs.body_obstacle.len()) {
+                None => {
+                    let (b, o) = pairs.body_obstacle[p];
+                    let (b, o) = (
+                        &self.bodies[usize::from(b)],
+                        &self.obstacles[usize::from(o)],
+                    );
+                    ([o.shape.clone(), b.shape.clone()], [usize::MAX, b.link])
+                }
+                Some(i) => {
+                    let (a, b) = pairs.body_body[i];
+                    let (a, b) = (&self.bodies[usize::from(a)], &self.bodies[usize::from(b)]);
+                    ([a.shape.clone(), b.shape.clone()], [a.link, b.link])
+                }
+            }
+        };
+        for p in 0..pairs.body_obstacle.len() + pairs.body_body.len() {
+            let (solids, links) = solids(p);
             let same = |m: &&MapSlot| {
-                Arc::ptr_eq(&m.solids[0], &a.shape)
-                    && Arc::ptr_eq(&m.solids[1], &b.shape)
-                    && m.links == [a.link, b.link]
+                Arc::ptr_eq(&m.solids[0], &solids[0])
+                    && Arc::ptr_eq(&m.solids[1], &solids[1])
+                    && m.links == links
             };
             let maps = match self.pairs.maps.iter().find(same) {
                 Some(m) => m.maps.clone(),
                 None => Arc::new(OnceLock::new()),
             };
             pairs.maps.push(MapSlot {
-                solids: [a.shape.clone(), b.shape.clone()],
-                links: [a.link, b.link],
+                solids,
+                links,
                 maps,
             });
         }

@@ -16,11 +16,34 @@
 //! resolution follows from the geometry, not from a fixed joint step, and thin obstacles
 //! cannot be tunnelled through.
 //!
+//! What makes it fast (1 rad edges of the default cell: 0.29 of the time of examining each
+//! pair at its own pose with box bounds and full GJK distances, 67 us against 235 us measured
+//! back to back on the 2-core machine under load; 12 poses and 545 pair looks per edge instead
+//! of 120 and 620):
+//! - the bounds are computed per mover (a body and the joints that move it relative to the
+//!   other member, see [`super::sweep`]), some 60 for 376 pairs, and the levers once per body
+//!   and pose;
+//! - one pose serves every pair due within the next step's length: looking at a pair early is
+//!   always safe (its clear-until time is the later of the old and the new one), and a pose
+//!   (FK, axes, levers) costs more than a cheap look;
+//! - the cheapest distance bound that allows a step of [`CHEAP_STEP`] or one to the end of
+//!   the motion is used: the body's sphere against the obstacle's box or the other sphere,
+//!   then the boxes, then GJK asked only "is the distance at least what this step needs?"
+//!   ([`bound_distance`]): every support query gives a proven lower bound, and the query
+//!   along the pair's separating direction from its last look, with its own hill-climbing
+//!   starts, usually answers it at once;
+//! - pairs moved by one or two joints (the shoulder and the upper arm against the worktable,
+//!   the base against the upper arm's shoulder end, the forearm's wrist end against the
+//!   second wrist link), which stay within centimetres through most motions, are skipped
+//!   while their joint angle stays where a table over that joint proves the half margin
+//!   ([`super::joint_map`]).
+//!
 //! [`Body::reach_m_per_rad`]: super::Body::reach_m_per_rad
 
 use parry3d_f64::glamx::DVec3;
 
 use super::gjk::{Goal, Hinted, bound_distance};
+use super::joint_map::JointMap;
 use super::sweep::{EdgeBounds, Snapshot};
 use super::{CollisionPair, CollisionWorld, MotionCheck};
 use crate::kinematics::JointVector;
@@ -30,7 +53,7 @@ use crate::kinematics::JointVector;
 const MIN_ADVANCE_M: f64 = 1.0e-4;
 /// Fraction of a motion below which a tighter distance bound is computed rather than stepping
 /// on a cheaper one (the tighter bound is larger, so it allows a longer step).
-const CHEAP_STEP: f64 = 0.05;
+const CHEAP_STEP: f64 = 0.08;
 /// GJK stops once its bounds on a distance agree to this fraction of the room they leave.
 const PRECISION: f64 = 0.1;
 /// A pair examined before is settled by GJK's first bound that allows this fraction of its
@@ -106,7 +129,10 @@ impl CollisionWorld {
                 if due <= horizon {
                     let p = usize::from(p);
                     let m = usize::from(self.pairs.pair_mover[p]);
-                    let mapped = self.mapped_until(p, q0, q1, t, keep);
+                    let mapped = match self.pairs.maps[p].maps.get() {
+                        Some(maps) if !maps.is_empty() => mapped_until(maps, q0, q1, t, keep),
+                        _ => t,
+                    };
                     if edge.still(m) {
                         due = f64::INFINITY;
                     } else if mapped > t {
@@ -143,21 +169,6 @@ impl CollisionWorld {
         }
     }
 
-    /// For a body-body pair whose distance maps are built, the time up to which they prove it
-    /// clear (`t` when they do not, or when there are none).
-    fn mapped_until(&self, p: usize, q0: &JointVector, q1: &JointVector, t: f64, keep: f64) -> f64 {
-        let n_bo = self.pairs.body_obstacle.len();
-        let Some(maps) = p
-            .checked_sub(n_bo)
-            .and_then(|i| self.pairs.maps[i].maps.get())
-        else {
-            return t;
-        };
-        maps.iter()
-            .map(|map| map.clear_until(q0[map.joint], q1[map.joint], t, keep))
-            .fold(t, f64::max)
-    }
-
     /// Examines pair `p` at the snapshot's pose: the cheapest distance bound that
     /// allows a useful step, or a collision.
     fn examine(
@@ -192,6 +203,10 @@ impl CollisionWorld {
             let (body, obstacle) = (&self.bodies[b], &self.obstacles[o]);
             let mut lower =
                 obstacle.obb.distance_to_point(snap.centre(self, edge, b)) - body.sphere_radius_m;
+            if lower - keep < now.to_finish && self.pairs.movers[m].joints.count_ones() <= 2 {
+                // near the shoulder, where a joint map is cheap and exact: build it for next time
+                self.joint_maps(p);
+            }
             if enough(lower) {
                 return clear(lower);
             }
@@ -250,10 +265,8 @@ impl CollisionWorld {
         } else {
             now.to_finish
         };
-        if let Some(i) = p.checked_sub(n_bo) {
-            // a pair of arm bodies close enough for GJK: worth its distance maps
-            self.joint_maps(i);
-        }
+        // a pair close enough for GJK: worth its distance maps
+        self.joint_maps(p);
         let (ga, gb) = (
             Hinted::new(a_shape, s.hints[0]),
             Hinted::new(b_shape, s.hints[1]),
@@ -293,4 +306,11 @@ impl CollisionWorld {
         }
         exam
     }
+}
+
+/// The time up to which a pair's distance maps prove it clear (`t` when they do not).
+fn mapped_until(maps: &[JointMap], q0: &JointVector, q1: &JointVector, t: f64, keep: f64) -> f64 {
+    maps.iter()
+        .map(|map| map.clear_until(q0[map.joint], q1[map.joint], t, keep))
+        .fold(t, f64::max)
 }

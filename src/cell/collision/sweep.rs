@@ -63,23 +63,14 @@ impl EdgeBounds {
 
 /// `S` and `B` of `body` moved by the joints in `joints`.
 fn sweep_and_growth(body: &Body, joints: u8, dq: &[f64; 6]) -> (f64, f64) {
-    let moves = |j: usize| joints & (1 << j) != 0;
-    let sweep = (0..6)
-        .filter(|&j| moves(j))
-        .map(|j| body.reach_m_per_rad[j] * dq[j])
-        .sum();
-    // the lever of joint j grows as the later joints move the body relative to its axis
-    let growth = (0..6)
-        .filter(|&j| moves(j))
-        .map(|j| {
-            dq[j]
-                * (j + 1..6)
-                    .filter(|&k| moves(k))
-                    .map(|k| body.reach_m_per_rad[k] * dq[k])
-                    .sum::<f64>()
-        })
-        .sum();
-    (sweep, growth)
+    // the lever of joint j grows as the later joints move the body relative to its axis:
+    // B = sum_j dq_j sum_{k > j} reach_k dq_k, summed from the last joint back
+    let (mut later, mut growth) = (0.0, 0.0);
+    for j in (0..6).rev().filter(|j| joints & (1 << j) != 0) {
+        growth += dq[j] * later;
+        later += body.reach_m_per_rad[j] * dq[j];
+    }
+    (later, growth)
 }
 
 /// A mover at one examined pose: what every examination of its pairs there needs.
