@@ -122,45 +122,36 @@ impl CollisionWorld {
             }
             let q: JointVector = std::array::from_fn(|j| q0[j] + (q1[j] - q0[j]) * t);
             snap.set(self, &q, t);
-            let mut next_t = f64::INFINITY;
-            let mut k = 0;
-            while k < active.len() {
-                let (mut due, p) = active[k];
-                if due <= horizon {
-                    let p = usize::from(p);
-                    let m = usize::from(self.pairs.pair_mover[p]);
-                    let mapped = match self.pairs.maps[p].maps.get() {
-                        Some(maps) if !maps.is_empty() => mapped_until(maps, q0, q1, t, keep),
-                        _ => t,
-                    };
-                    if edge.still(m) {
-                        due = f64::INFINITY;
-                    } else if mapped > t {
-                        due = due.max(mapped);
-                    } else {
-                        match self.examine(&mut snap, &edge, p, &mut state[p], margin) {
-                            Exam::Collides => {
-                                return MotionCheck::Collides {
-                                    t,
-                                    pair: self.pair_names(p),
-                                    evaluations,
-                                };
-                            }
-                            Exam::Clear { room, .. } if room < MIN_ADVANCE_M => {
-                                return MotionCheck::Undecided { t, evaluations };
-                            }
-                            Exam::Clear { step, .. } => due = due.max(t + step),
-                        }
-                    }
-                    active[k].0 = due;
-                }
-                if due > 1.0 {
-                    active.swap_remove(k);
+            for entry in active.iter_mut().filter(|(due, _)| *due <= horizon) {
+                let p = usize::from(entry.1);
+                let m = usize::from(self.pairs.pair_mover[p]);
+                let mapped = match self.pairs.maps[p].maps.get() {
+                    Some(maps) if !maps.is_empty() => mapped_until(maps, q0, q1, t, keep),
+                    _ => t,
+                };
+                entry.0 = if edge.still(m) {
+                    f64::INFINITY
+                } else if mapped > t {
+                    entry.0.max(mapped)
                 } else {
-                    next_t = next_t.min(due);
-                    k += 1;
-                }
+                    match self.examine(&mut snap, &edge, p, &mut state[p], margin) {
+                        Exam::Collides => {
+                            return MotionCheck::Collides {
+                                t,
+                                pair: self.pair_names(p),
+                                evaluations,
+                            };
+                        }
+                        Exam::Clear { room, .. } if room < MIN_ADVANCE_M => {
+                            return MotionCheck::Undecided { t, evaluations };
+                        }
+                        Exam::Clear { step, .. } => entry.0.max(t + step),
+                    }
+                };
             }
+            // a tight second pass: drop the pairs clear to the end, find the next one due
+            active.retain(|(due, _)| *due <= 1.0);
+            let next_t = active.iter().fold(f64::INFINITY, |m, (due, _)| m.min(*due));
             if active.is_empty() {
                 return MotionCheck::Free { evaluations };
             }
