@@ -16,10 +16,10 @@
 //! resolution follows from the geometry, not from a fixed joint step, and thin obstacles
 //! cannot be tunnelled through.
 //!
-//! What makes it fast (1 rad edges of the default cell: 0.29 of the time of examining each
-//! pair at its own pose with box bounds and full GJK distances, 67 us against 235 us measured
-//! back to back on the 2-core machine under load; 12 poses and 545 pair looks per edge instead
-//! of 120 and 620):
+//! What makes it fast (the benchmark's 1 rad edges in the default cell: 0.17 of the time of
+//! examining each pair at its own pose with box bounds and full GJK distances, 58 us against
+//! 338 us per edge measured back to back on the shared 2-core machine under load; 10 poses and
+//! about 540 pair looks per edge instead of 120 and 620, the same verdict on every edge):
 //! - the bounds are computed per mover (a body and the joints that move it relative to the
 //!   other member, see [`super::sweep`]), some 60 for 376 pairs, and the levers once per body
 //!   and pose;
@@ -36,7 +36,9 @@
 //!   the base against the upper arm's shoulder end, the forearm's wrist end against the
 //!   second wrist link), which stay within centimetres through most motions, are skipped
 //!   while their joint angle stays where a table over that joint proves the half margin
-//!   ([`super::joint_map`]).
+//!   ([`super::joint_map`]). The tables are built when a motion check first finds such a
+//!   pair close, once per world and pair of solids (some 0.1 s in all for the default cell's
+//!   85 pairs; a new gripper opening or carried part rebuilds only the pairs it changes).
 //!
 //! [`Body::reach_m_per_rad`]: super::Body::reach_m_per_rad
 
