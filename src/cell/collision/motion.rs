@@ -16,10 +16,11 @@
 //! resolution follows from the geometry, not from a fixed joint step, and thin obstacles
 //! cannot be tunnelled through.
 //!
-//! What makes it fast (the benchmark's 1 rad edges in the default cell: 0.17 of the time of
-//! examining each pair at its own pose with box bounds and full GJK distances, 58 us against
-//! 338 us per edge measured back to back on the shared 2-core machine under load; 10 poses and
-//! about 540 pair looks per edge instead of 120 and 620, the same verdict on every edge):
+//! What makes it fast (the benchmark's 1 rad edges in the default cell: 0.18 of the time of
+//! examining each pair at its own pose with box bounds and full GJK distances, 39.7 us against
+//! 224.8 us per edge measured back to back on the shared 2-core machine, 0.17 under heavier
+//! load; 10 poses and about 540 pair looks per edge instead of 120 and 620, the same verdict
+//! on every edge):
 //! - the bounds are computed per mover (a body and the joints that move it relative to the
 //!   other member, see [`super::sweep`]), some 60 for 376 pairs, and the levers once per body
 //!   and pose;
