@@ -7,11 +7,13 @@
 //! is first culled by cheap bounding-box bounds ([`posed`]), then decided by GJK ([`gjk`]).
 
 mod gjk;
+mod joint_map;
 mod motion;
 mod posed;
 mod query;
+mod sweep;
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use nalgebra::Isometry3;
 use parry3d_f64::glamx::DVec3;
@@ -125,6 +127,16 @@ impl MotionCheck {
 /// Two indices: (body, obstacle) or (body, body).
 pub type IndexPair = (u16, u16);
 
+/// What changes a checked pair's distance during a motion: one body, moved by some joints
+/// relative to the pair's other member (every joint up to its link when the other member is
+/// an obstacle, the joints between the two links when it is a body of the arm).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Mover {
+    body: u16,
+    /// Bit `j` set: joint `j` moves `body` relative to the other member.
+    joints: u8,
+}
+
 /// Which pairs of solids are checked: built once from the bodies, obstacles and allow-list.
 #[derive(Debug, Clone, Default)]
 struct PairLists {
@@ -132,6 +144,25 @@ struct PairLists {
     body_obstacle: Vec<IndexPair>,
     /// (proximal body, distal body) on different links
     body_body: Vec<IndexPair>,
+    /// The distinct movers of all pairs: motion bounds are computed once per mover, not per
+    /// pair (19 bodies make 376 pairs but some 60 movers).
+    movers: Vec<Mover>,
+    /// Per pair number (body-obstacle first), its index in `movers`.
+    pair_mover: Vec<u16>,
+    /// Per pair number, its distance maps over one joint, built the first time a motion check
+    /// finds the pair close.
+    maps: Vec<MapSlot>,
+}
+
+/// The distance maps of one pair, kept with the solids they were built for so that
+/// rebuilding the pair lists (another gripper opening, another carried part) keeps the maps of
+/// the pairs that did not change.
+#[derive(Debug, Clone)]
+struct MapSlot {
+    solids: [Arc<ConvexShape>; 2],
+    /// The members' links (`usize::MAX` for an obstacle).
+    links: [usize; 2],
+    maps: Arc<OnceLock<Vec<joint_map::JointMap>>>,
 }
 
 /// The world the robot moves in. Cloning is cheap (the solids are shared).
@@ -215,6 +246,68 @@ impl CollisionWorld {
                     pairs.body_body.push((i as u16, j as u16));
                 }
             }
+        }
+        let solids = |p: usize| -> ([Arc<ConvexShape>; 2], [usize; 2]) {
+            match p.checked_sub(pairs.body_obstacle.len()) {
+                None => {
+                    let (b, o) = pairs.body_obstacle[p];
+                    let (b, o) = (
+                        &self.bodies[usize::from(b)],
+                        &self.obstacles[usize::from(o)],
+                    );
+                    ([o.shape.clone(), b.shape.clone()], [usize::MAX, b.link])
+                }
+                Some(i) => {
+                    let (a, b) = pairs.body_body[i];
+                    let (a, b) = (&self.bodies[usize::from(a)], &self.bodies[usize::from(b)]);
+                    ([a.shape.clone(), b.shape.clone()], [a.link, b.link])
+                }
+            }
+        };
+        for p in 0..pairs.body_obstacle.len() + pairs.body_body.len() {
+            let (solids, links) = solids(p);
+            let same = |m: &&MapSlot| {
+                Arc::ptr_eq(&m.solids[0], &solids[0])
+                    && Arc::ptr_eq(&m.solids[1], &solids[1])
+                    && m.links == links
+            };
+            let maps = match self.pairs.maps.iter().find(same) {
+                Some(m) => m.maps.clone(),
+                None => Arc::new(OnceLock::new()),
+            };
+            pairs.maps.push(MapSlot {
+                solids,
+                links,
+                maps,
+            });
+        }
+        let joints_to = |link: usize, after: Option<usize>| -> u8 {
+            (0..6)
+                .filter(|&j| {
+                    self.joint_links[j] <= link && after.is_none_or(|a| self.joint_links[j] > a)
+                })
+                .fold(0u8, |m, j| m | (1 << j))
+        };
+        let to_obstacles = pairs.body_obstacle.iter().map(|&(b, _)| Mover {
+            body: b,
+            joints: joints_to(self.bodies[usize::from(b)].link, None),
+        });
+        let between = pairs.body_body.iter().map(|&(a, b)| Mover {
+            body: b,
+            joints: joints_to(
+                self.bodies[usize::from(b)].link,
+                Some(self.bodies[usize::from(a)].link),
+            ),
+        });
+        for mover in to_obstacles.chain(between).collect::<Vec<_>>() {
+            let index = match pairs.movers.iter().position(|m| *m == mover) {
+                Some(i) => i,
+                None => {
+                    pairs.movers.push(mover);
+                    pairs.movers.len() - 1
+                }
+            };
+            pairs.pair_mover.push(index as u16);
         }
         self.pairs = pairs;
     }
