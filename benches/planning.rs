@@ -82,10 +82,11 @@ fn setup() -> Setup {
         .and_then(|v| v.parse().ok())
         .unwrap_or(500);
     let analyser = Analyser::new(&cell, &plans).expect("analyser");
+    let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
     let queries = cycle_queries(&cell, &analyser, n, SEED)
         .into_iter()
         .map(|q| {
-            let w = q.world(&cell, &plans).expect("query world");
+            let w = q.world(&cell, &worlds);
             (q, w)
         })
         .collect();

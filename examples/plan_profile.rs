@@ -17,10 +17,12 @@ fn main() {
     let plans = GraspPlan::all(&cell);
     let analyser = Analyser::new(&cell, &plans).expect("analyser");
     let queries = cycle_queries(&cell, &analyser, n, 20261215);
+    let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
     let mut times = [Vec::new(), Vec::new(), Vec::new()];
     let mut stages = [0.0f64; 3];
+    let mut checks = [(0u64, 0u64, 0.0f64, 0.0f64); 3];
     for q in &queries {
-        let world = q.world(&cell, &plans).expect("query world");
+        let world = q.world(&cell, &worlds);
         let problem = q.problem();
         let t = Instant::now();
         let plan = plan_motion(
@@ -35,6 +37,10 @@ fn main() {
             .position(|x| *x == q.kind)
             .unwrap();
         times[k].push(t.elapsed().as_secs_f64());
+        checks[k].0 += plan.query_checks.0 + 1000 * plan.query_checks.1;
+        checks[k].1 += plan.smoothing_checks.0 + 1000 * plan.smoothing_checks.1;
+        checks[k].2 += plan.query_s;
+        checks[k].3 += plan.smoothing_s;
         stages[0] += plan.query_s;
         stages[1] += plan.smoothing_s;
         stages[2] += plan.gate_s;
@@ -47,6 +53,7 @@ fn main() {
             1e3 * t[t.len() / 2]
         );
     }
+    println!("per kind (query checks free + 1000 x blocked, smoothing checks the same, query s, smoothing s): {checks:?}");
     println!(
         "totals: query {:.2} s, smoothing {:.2} s, blend check + gate {:.2} s",
         stages[0], stages[1], stages[2]

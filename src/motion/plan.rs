@@ -13,7 +13,7 @@ use super::simplify::{SimplifyParams, SimplifyReport, path_cost_s, simplify_path
 use super::space::JointSpace;
 use super::termination::Termination;
 use super::trajectory::Trajectory;
-use super::validity::WorldValidity;
+use super::validity::{MotionValidator, WorldValidity};
 
 /// How long each stage may take.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,6 +46,9 @@ pub struct MotionPlan {
     pub gate: Option<Result<GateReport, GateFault>>,
     /// Whether the trajectory blends through the waypoints (else it stops at each).
     pub blended: bool,
+    /// Motion checks (free, not free) made by the query and by the smoothing.
+    pub query_checks: (u64, u64),
+    pub smoothing_checks: (u64, u64),
     pub query_s: f64,
     pub smoothing_s: f64,
     /// Checking the blended trajectory (when tried) and the gate.
@@ -73,7 +76,12 @@ pub fn plan_motion(
     let space = JointSpace::new(&roadmap.limits);
     let si = SpaceInformation::of_world(&space, world);
     let started = Instant::now();
+    let objects = WorldValidity::new(
+        world.world.only_obstacles(crate::grasp::OBJECT_PREFIX),
+        world.margin_m,
+    );
     let mut prm = Prm::new(roadmap);
+    prm.objects_only = Some(&objects);
     let status = prm.solve(&si, problem, &Termination::after(budget.query));
     let query_s = started.elapsed().as_secs_f64();
     let mut plan = MotionPlan {
@@ -83,6 +91,8 @@ pub fn plan_motion(
         smoothing: None,
         gate: None,
         blended: false,
+        query_checks: world.counts(),
+        smoothing_checks: (0, 0),
         query_s,
         smoothing_s: 0.0,
         gate_s: 0.0,
@@ -100,6 +110,8 @@ pub fn plan_motion(
         &Termination::after(budget.smoothing),
     );
     plan.smoothing_s = started.elapsed().as_secs_f64();
+    let (v, i) = world.counts();
+    plan.smoothing_checks = (v - plan.query_checks.0, i - plan.query_checks.1);
     debug_assert!(report.cost_after_s <= path_cost_s(raw, &roadmap.limits) + 1e-9);
     // blend through the waypoints when the blended curve keeps the full safety distance
     // (the planner checked only the straight segments); stop at each waypoint otherwise

@@ -151,10 +151,9 @@ pub fn extend_roadmap(
                     continue;
                 };
                 report.pickable_cases += 1;
-                let on_table = WorldValidity::new(
-                    super::queries::world_with_part_on_table(cell, &part.t_base_part),
-                    margin,
-                );
+                let mut on_table = worlds[0].world.clone();
+                super::queries::put_part_on_table(cell, &mut on_table, &part.t_base_part);
+                let on_table = WorldValidity::new(on_table, margin);
                 let gp = part.gp_near[0];
                 if let Some(p) = solve(
                     roadmap,

@@ -279,16 +279,16 @@ struct QueryGraph {
     /// Extra edges: (a, b, cost), node indices in the combined numbering.
     extra_edges: Vec<(usize, usize, f64)>,
     extra_adjacency: Vec<Vec<usize>>,
-    /// Edge ids (roadmap: e, extra: roadmap edges + i) found blocked or free in this query.
-    blocked: std::collections::HashSet<usize>,
-    checked_free: std::collections::HashSet<usize>,
 }
 
 /// The PRM planner over a roadmap, with RRT-Connect as fallback.
-#[derive(Debug, Clone)]
 pub struct Prm<'r> {
     pub roadmap: &'r Roadmap,
     pub fallback: Option<RrtConnectParams>,
+    /// When the query's world is the roadmap's world of the problem plus some objects, a
+    /// validator of the motions against those objects alone: roadmap edges known free are then
+    /// checked only against them. (The safety gate re-checks the result against everything.)
+    pub objects_only: Option<&'r dyn super::validity::MotionValidator>,
 }
 
 impl<'r> Prm<'r> {
@@ -296,6 +296,7 @@ impl<'r> Prm<'r> {
         Prm {
             roadmap,
             fallback: Some(RrtConnectParams::default()),
+            objects_only: None,
         }
     }
 
@@ -353,35 +354,46 @@ impl<'r> Prm<'r> {
                 extra_of_node[j].push(id);
             }
         }
-        let edges_of = |g: &QueryGraph, i: usize| -> Vec<(usize, usize, f64)> {
+        // what this query learns of each edge (roadmap edges first, then the extra ones)
+        let n_edges = rm.edges.len() + g.extra_edges.len();
+        let mut blocked = vec![false; n_edges];
+        let mut checked_free = vec![false; n_edges];
+        let edges_of = |g: &QueryGraph, blocked: &[bool], i: usize, out: &mut Vec<(usize, usize, f64)>| {
             // (edge id in the combined numbering, other node, cost)
-            let mut out = Vec::new();
+            out.clear();
+            let extra = |x: usize, out: &mut Vec<(usize, usize, f64)>| {
+                let (a, b, c) = g.extra_edges[x];
+                let id = rm.edges.len() + x;
+                if !blocked[id] {
+                    out.push((id, if a == i { b } else { a }, c));
+                }
+            };
             if i < n {
                 for &e in &rm.adjacency[i] {
                     let e = e as usize;
-                    if rm.edges[e].verdicts[world] != Verdict::Blocked {
+                    if rm.edges[e].verdicts[world] != Verdict::Blocked && !blocked[e] {
                         out.push((e, rm.other(e, i), rm.edges[e].cost_s));
                     }
                 }
                 for &x in &extra_of_node[i] {
-                    let (a, b, c) = g.extra_edges[x];
-                    out.push((rm.edges.len() + x, if a == i { b } else { a }, c));
+                    extra(x, out);
                 }
             } else {
                 for &x in &g.extra_adjacency[i - n] {
-                    let (a, b, c) = g.extra_edges[x];
-                    out.push((rm.edges.len() + x, if a == i { b } else { a }, c));
+                    extra(x, out);
                 }
             }
-            out
         };
-        let h = |g: &QueryGraph, i: usize| -> f64 {
-            let q = node(g, i);
-            goal_nodes
-                .iter()
-                .map(|&gn| si.space.distance(&q, &node(g, gn)))
-                .fold(f64::INFINITY, f64::min)
-        };
+        // the heuristic of every node, once per query
+        let h: Vec<f64> = (0..n + g.extra.len())
+            .map(|i| {
+                let q = node(&g, i);
+                goal_nodes
+                    .iter()
+                    .map(|&gn| si.space.distance(&q, &node(&g, gn)))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
         loop {
             if ptc.should_stop() {
                 return None;
@@ -390,25 +402,30 @@ impl<'r> Prm<'r> {
                 n + g.extra.len(),
                 start,
                 &goal_nodes,
-                |i| {
-                    edges_of(&g, i)
-                        .into_iter()
-                        .filter(|(e, _, _)| !g.blocked.contains(e))
-                        .collect()
-                },
-                |i| h(&g, i),
+                |i, out| edges_of(&g, &blocked, i, out),
+                |i| h[i],
             )?;
-            // check the path's edges, cheapest-to-refute first would be a refinement; in
-            // order is simple and finds blocks near the start early
+            // check the path's edges, those the roadmap knows nothing of first (the links to
+            // the start and the goals, the likeliest to be blocked), then the others in order
+            let mut order: Vec<&(usize, usize, usize)> = path.edges.iter().collect();
+            order.sort_by_key(|(e, _, _)| {
+                *e < rm.edges.len() && rm.edges[*e].verdicts[world] == Verdict::Free
+            });
             let mut ok = true;
-            for (e, a, b) in &path.edges {
-                if g.checked_free.contains(e) {
+            for (e, a, b) in order {
+                if checked_free[*e] {
                     continue;
                 }
-                if si.motion.check_motion(&node(&g, *a), &node(&g, *b)) {
-                    g.checked_free.insert(*e);
+                let known_free =
+                    *e < rm.edges.len() && rm.edges[*e].verdicts[world] == Verdict::Free;
+                let validator = match self.objects_only {
+                    Some(v) if known_free => v,
+                    _ => si.motion,
+                };
+                if validator.check_motion(&node(&g, *a), &node(&g, *b)) {
+                    checked_free[*e] = true;
                 } else {
-                    g.blocked.insert(*e);
+                    blocked[*e] = true;
                     ok = false;
                     break;
                 }
@@ -491,13 +508,14 @@ fn astar(
     n: usize,
     start: usize,
     goals: &[usize],
-    edges: impl Fn(usize) -> Vec<(usize, usize, f64)>,
+    mut edges: impl FnMut(usize, &mut Vec<(usize, usize, f64)>),
     h: impl Fn(usize) -> f64,
 ) -> Option<AstarPath> {
     let mut g = vec![f64::INFINITY; n];
     let mut came: Vec<Option<(usize, usize)>> = vec![None; n];
     let mut closed = vec![false; n];
     let mut open = BinaryHeap::new();
+    let mut buffer = Vec::new();
     g[start] = 0.0;
     open.push(Open {
         f: h(start),
@@ -524,7 +542,8 @@ fn astar(
             });
         }
         closed[node] = true;
-        for (e, other, cost) in edges(node) {
+        edges(node, &mut buffer);
+        for &(e, other, cost) in &buffer {
             let tentative = g[node] + cost;
             if tentative < g[other] {
                 g[other] = tentative;

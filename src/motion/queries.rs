@@ -178,32 +178,31 @@ impl CycleQuery {
         }
     }
 
-    /// The world of the query: carrying the part, or empty-handed with the part lying on the
-    /// table as an obstacle; the cell's safety distance.
-    ///
-    /// # Errors
-    /// When the carrying world cannot be built (an opening outside the stroke).
-    pub fn world(
-        &self,
-        cell: &Cell,
-        plans: &[crate::grasp::GraspPlan],
-    ) -> Result<super::WorldValidity, crate::cell::CellError> {
-        let world = match self.carrying.and_then(|p| plans.get(p)) {
-            Some(p) => cell.world_with(p.grasp_opening_m, Some(&p.t_tcp_part()))?,
-            None => world_with_part_on_table(cell, &self.t_base_part()),
-        };
-        Ok(super::WorldValidity::new(world, cell.safety_distance_m))
+    /// The world of the query, from the cell's worlds built once
+    /// ([`super::cell_roadmap::roadmap_worlds`]: empty-handed, then carrying each plan's
+    /// part, so that their collision caches are shared): carrying the part, or empty-handed
+    /// with the part lying on the table as an obstacle.
+    pub fn world(&self, cell: &Cell, worlds: &[super::WorldValidity]) -> super::WorldValidity {
+        match self.carrying.and_then(|p| worlds.get(p + 1)) {
+            Some(w) => w.clone(),
+            None => {
+                let base = &worlds[0];
+                let mut w = base.world.clone();
+                put_part_on_table(cell, &mut w, &self.t_base_part());
+                super::WorldValidity::new(w, base.margin_m)
+            }
+        }
     }
 }
 
-/// The cell's empty-handed world with one part lying at `t_base_part` (its hull, named as
-/// the grasp analysis names objects).
-pub fn world_with_part_on_table(
+/// Puts one part lying at `t_base_part` into `world` (its hull, named as the grasp analysis
+/// names objects), replacing any objects there were.
+pub fn put_part_on_table(
     cell: &Cell,
+    world: &mut crate::cell::CollisionWorld,
     t_base_part: &nalgebra::Isometry3<f64>,
-) -> crate::cell::CollisionWorld {
-    let mut w = cell.world.clone();
-    w.replace_obstacles(
+) {
+    world.replace_obstacles(
         crate::grasp::OBJECT_PREFIX,
         vec![crate::cell::Obstacle::new(
             format!("{}0", crate::grasp::OBJECT_PREFIX),
@@ -211,5 +210,4 @@ pub fn world_with_part_on_table(
             t_base_part,
         )],
     );
-    w
 }

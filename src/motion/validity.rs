@@ -64,12 +64,23 @@ impl StateValidityChecker for WorldValidity {
     }
 }
 
+/// Poses along a motion tested one by one before the motion is checked whole, in this
+/// order of the fraction travelled (a blocked motion is usually refuted by one of them at a
+/// fraction of the cost of conservative advancement up to the obstacle).
+const PROBES: [f64; 7] = [0.5, 0.25, 0.75, 0.125, 0.375, 0.625, 0.875];
+
 impl MotionValidator for WorldValidity {
     fn check_motion(&self, a: &JointVector, b: &JointVector) -> bool {
-        let free = matches!(
-            self.world.check_motion(a, b, self.margin_m),
-            MotionCheck::Free { .. }
-        );
+        // a probe closer than the margin is what the whole check would also call a collision
+        let refuted = PROBES.iter().any(|&t| {
+            let q: JointVector = std::array::from_fn(|j| a[j] + (b[j] - a[j]) * t);
+            !self.world.is_free(&q, self.margin_m)
+        });
+        let free = !refuted
+            && matches!(
+                self.world.check_motion(a, b, self.margin_m),
+                MotionCheck::Free { .. }
+            );
         let c = if free { &self.valid } else { &self.invalid };
         c.set(c.get() + 1);
         free

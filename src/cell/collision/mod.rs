@@ -179,6 +179,8 @@ pub struct CollisionWorld {
     obstacles: Vec<Obstacle>,
     /// Group pairs never checked (both orders stored).
     allowed: Vec<(String, String)>,
+    /// Whether pairs of moving bodies (self-collision) are checked.
+    self_pairs: bool,
     pairs: PairLists,
 }
 
@@ -210,6 +212,7 @@ impl CollisionWorld {
             bodies,
             obstacles,
             allowed,
+            self_pairs: true,
             pairs: PairLists::default(),
         };
         world.rebuild_pairs();
@@ -236,8 +239,9 @@ impl CollisionWorld {
         body_links.sort_unstable();
         body_links.dedup();
         let rank = |link: usize| body_links.iter().position(|&l| l == link).unwrap_or(0);
-        for i in 0..self.bodies.len() {
-            for j in 0..self.bodies.len() {
+        let n_self = if self.self_pairs { self.bodies.len() } else { 0 };
+        for i in 0..n_self {
+            for j in 0..n_self {
                 let (a, b) = (&self.bodies[i], &self.bodies[j]);
                 if a.link >= b.link || rank(b.link) == rank(a.link) + 1 {
                     continue;
@@ -361,6 +365,17 @@ impl CollisionWorld {
         self.bodies.extend(bodies);
         self.rebuild_pairs();
         Ok(())
+    }
+
+    /// The same moving bodies against only the obstacles whose names start with `prefix`, with
+    /// no self-collision pairs: for re-checking, against objects added since, a motion already
+    /// known to be free in the world without them.
+    pub fn only_obstacles(&self, prefix: &str) -> CollisionWorld {
+        let mut w = self.clone();
+        w.obstacles.retain(|o| o.name.starts_with(prefix));
+        w.self_pairs = false;
+        w.rebuild_pairs();
+        w
     }
 
     /// Replaces every obstacle whose name starts with `prefix` (e.g. `part_` for the parts on
