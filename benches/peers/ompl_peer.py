@@ -29,10 +29,9 @@ Steps:
    trajectory duration under pickcell's time model (per segment a synchronised trapezoid, rest to
    rest at each waypoint), and the lower bound min over goals of the straight-line motion time.
 
-Goal sets and PRM: python-fcl/OMPL here call the validity checker from Python. OMPL's PRM::solve
-adds goal states after the first one from its solution-checking thread, while the main thread
-holds the GIL and waits for the graph mutex the other thread holds: a deadlock (observed with
-ompl 2.0.1). So PRM gets the query reversed: the goal configurations become its start states
+Goal sets and PRM: the validity checker is Python. OMPL's PRM::solve adds goal states after the
+first one from its solution-checking thread, which needs the GIL for that, while the calling
+thread holds the GIL throughout solve: with two goal states solve never returns (ompl 2.0.1). So PRM gets the query reversed: the goal configurations become its start states
 (all added in the calling thread) and the start becomes its single goal; the path is reversed
 afterwards. The problem is symmetric (straight joint-space edges, a time model that does not
 care about direction), so this asks PRM the same question. RRT-Connect takes the goal set as
@@ -359,7 +358,8 @@ def verify(scene, chain, worlds, borderline_m):
                     f"world {key}, check configuration {idx} ({e['tag']}, q = {q}): pickcell says "
                     f"{'collides' if ew['pickcell_collides'] else 'free'} (clearance "
                     f"{ew['pickcell_clearance_m'] * 1e3:.4f} mm), FCL says "
-                    f"{'collides' if ours else 'free'} (closest {pair} at {d * 1e3:.4f} mm)"
+                    f"{'collides' if ours else 'free'} (closest {pair} "
+                    f"{'penetrating' if d < 0 else f'at {d * 1e3:.4f} mm'})"
                 )
         report["worlds"][key] = {
             "verdicts_agree": agree,
@@ -546,6 +546,7 @@ def roadmap_condition(prm, nodes):
 def run_prm(o, queries, args, limits, run, log):
     prm = og.PRM(o.si)
     prm.setProblemDefinition(ob.ProblemDefinition(o.si))
+    prm.setMaxNearestNeighbors(args.prm_k)
     prm.setup()
     calls0, secs0 = o.world.calls, o.world.seconds
     t0 = time.perf_counter()
@@ -677,6 +678,8 @@ def main():
     ap.add_argument("--runs", type=int, default=3, help="runs per query and planner (PRM: a new roadmap per run)")
     ap.add_argument("--seed", type=int, default=1, help="OMPL's RNG seed and the default queries' seed")
     ap.add_argument("--prm-nodes", type=int, default=2000, help="PRM roadmap milestones before the queries")
+    ap.add_argument("--prm-k", type=int, default=10,
+                    help="PRM: connect each new milestone to its k nearest (OMPL's default 10)")
     ap.add_argument("--resolution-rad", type=float, default=0.01,
                     help="DiscreteMotionValidator: joint-space (Euclidean) distance between checked states")
     ap.add_argument("--checker", choices=("spheres", "broadphase"), default="spheres",
@@ -755,6 +758,10 @@ def main():
         "worst_point_motion_between_checks_m": {k: w.worst_motion_between_checks_m(args.resolution_rad)
                                                 for k, w in worlds.items()},
     }
+    probe = og.RRTConnect(omplw["empty"].si)
+    probe.setProblemDefinition(ob.ProblemDefinition(omplw["empty"].si))
+    probe.setup()
+    res_info["rrtconnect_range_rad"] = probe.getRange()
     log(f"{len(queries)} queries ({source}); DiscreteMotionValidator every {args.resolution_rad} rad "
         f"({res_info['resolution_fraction_of_extent']:.3e} of the extent {res_info['maximum_extent_rad']:.2f} rad): "
         f"a body point can move up to {1e3 * max(res_info['worst_point_motion_between_checks_m'].values()):.1f} mm "
@@ -766,7 +773,8 @@ def main():
     for q in free:
         w.collides(q)
     per_check_free_s = (time.perf_counter() - t0) / max(1, len(free))
-    log(f"validity check (FK + FCL broadphase from Python) on free configurations: {per_check_free_s * 1e6:.0f} us")
+    log(f"validity check (numpy FK + FCL '{args.checker}' from Python) on free configurations: "
+        f"{per_check_free_s * 1e6:.0f} us")
 
     planners = [p.strip().lower() for p in args.planners.split(",") if p.strip()]
     results, builds = [], []
@@ -800,6 +808,7 @@ def main():
         "versions": {p: md.version(p) for p in ("ompl", "python-fcl", "numpy")} | {"python": sys.version.split()[0]},
         "settings": {
             "max_time_s": args.max_time, "runs": args.runs, "seed": args.seed, "prm_nodes": args.prm_nodes,
+            "prm_k": args.prm_k,
             "simplify": "simplifyMax" if args.simplify == "max" else f"simplify({float(args.simplify)} s)",
             "motion_validator": "DiscreteMotionValidator (OMPL default)", **res_info,
             "checker": args.checker,
