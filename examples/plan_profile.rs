@@ -53,7 +53,9 @@ fn main() {
             1e3 * t[t.len() / 2]
         );
     }
-    println!("per kind (query checks free + 1000 x blocked, smoothing checks the same, query s, smoothing s): {checks:?}");
+    println!(
+        "per kind (query checks free + 1000 x blocked, smoothing checks the same, query s, smoothing s): {checks:?}"
+    );
     println!(
         "totals: query {:.2} s, smoothing {:.2} s, blend check + gate {:.2} s",
         stages[0], stages[1], stages[2]

@@ -358,32 +358,33 @@ impl<'r> Prm<'r> {
         let n_edges = rm.edges.len() + g.extra_edges.len();
         let mut blocked = vec![false; n_edges];
         let mut checked_free = vec![false; n_edges];
-        let edges_of = |g: &QueryGraph, blocked: &[bool], i: usize, out: &mut Vec<(usize, usize, f64)>| {
-            // (edge id in the combined numbering, other node, cost)
-            out.clear();
-            let extra = |x: usize, out: &mut Vec<(usize, usize, f64)>| {
-                let (a, b, c) = g.extra_edges[x];
-                let id = rm.edges.len() + x;
-                if !blocked[id] {
-                    out.push((id, if a == i { b } else { a }, c));
-                }
-            };
-            if i < n {
-                for &e in &rm.adjacency[i] {
-                    let e = e as usize;
-                    if rm.edges[e].verdicts[world] != Verdict::Blocked && !blocked[e] {
-                        out.push((e, rm.other(e, i), rm.edges[e].cost_s));
+        let edges_of =
+            |g: &QueryGraph, blocked: &[bool], i: usize, out: &mut Vec<(usize, usize, f64)>| {
+                // (edge id in the combined numbering, other node, cost)
+                out.clear();
+                let extra = |x: usize, out: &mut Vec<(usize, usize, f64)>| {
+                    let (a, b, c) = g.extra_edges[x];
+                    let id = rm.edges.len() + x;
+                    if !blocked[id] {
+                        out.push((id, if a == i { b } else { a }, c));
+                    }
+                };
+                if i < n {
+                    for &e in &rm.adjacency[i] {
+                        let e = e as usize;
+                        if rm.edges[e].verdicts[world] != Verdict::Blocked && !blocked[e] {
+                            out.push((e, rm.other(e, i), rm.edges[e].cost_s));
+                        }
+                    }
+                    for &x in &extra_of_node[i] {
+                        extra(x, out);
+                    }
+                } else {
+                    for &x in &g.extra_adjacency[i - n] {
+                        extra(x, out);
                     }
                 }
-                for &x in &extra_of_node[i] {
-                    extra(x, out);
-                }
-            } else {
-                for &x in &g.extra_adjacency[i - n] {
-                    extra(x, out);
-                }
-            }
-        };
+            };
         // the heuristic of every node, once per query
         let h: Vec<f64> = (0..n + g.extra.len())
             .map(|i| {

@@ -239,7 +239,11 @@ impl CollisionWorld {
         body_links.sort_unstable();
         body_links.dedup();
         let rank = |link: usize| body_links.iter().position(|&l| l == link).unwrap_or(0);
-        let n_self = if self.self_pairs { self.bodies.len() } else { 0 };
+        let n_self = if self.self_pairs {
+            self.bodies.len()
+        } else {
+            0
+        };
         for i in 0..n_self {
             for j in 0..n_self {
                 let (a, b) = (&self.bodies[i], &self.bodies[j]);
