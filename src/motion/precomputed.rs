@@ -190,8 +190,7 @@ pub fn extend_roadmap(
     progress("precomputed paths", total, total);
     // the new nodes' other edges, checked in every world so the roadmap stays fully known
     for (w, world) in worlds.iter().enumerate() {
-        let si = SpaceInformation::of_world(&space, world);
-        roadmap.check_edges(&si, w, &mut |d, t| progress("new edges", d, t));
+        roadmap.check_edges_parallel(world, w, &mut |d, t| progress("new edges", d, t));
     }
     // the fixed paths: ICP <-> PP* for every pair of configurations
     for (i, a) in icp.iter().enumerate() {

@@ -55,25 +55,16 @@ pub fn simplify_path(
     let cost_before_s = path_cost_s(path, limits);
     let mut shortcuts = 0;
     // 1. greedy vertex reduction: from each kept waypoint jump to the farthest reachable one
-    let mut i = 0;
-    while i + 2 < path.len() && !ptc.should_stop() {
-        let mut jumped = false;
-        for j in (i + 2..path.len()).rev() {
-            if si.motion.check_motion(&path[i], &path[j]) {
-                path.drain(i + 1..j);
-                shortcuts += 1;
-                jumped = true;
-                break;
-            }
-        }
-        if !jumped || i + 2 >= path.len() {
-            i += 1;
-        }
-    }
+    shortcuts += reduce_vertices(si, path, ptc);
     // 2. random shortcuts between points anywhere on the path (not only waypoints)
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let mut failures = 0;
-    while failures < params.max_failures && path.len() >= 2 && !ptc.should_stop() {
+    // leave a fifth of the time for the final vertex reduction
+    let shortcut_ptc = match ptc.remaining() {
+        Some(r) => Termination::after(r.mul_f64(0.8)).or(ptc.clone()),
+        None => ptc.clone(),
+    };
+    while failures < params.max_failures && path.len() >= 2 && !shortcut_ptc.should_stop() {
         let segs = path.len() - 1;
         let (mut s0, mut s1) = (rng.random_range(0..segs), rng.random_range(0..segs));
         if s0 > s1 {
@@ -111,9 +102,33 @@ pub fn simplify_path(
         shortcuts += 1;
         failures = 0;
     }
+    // 3. the shortcuts leave two points each: drop those a straight motion can skip
+    shortcuts += reduce_vertices(si, path, ptc);
     SimplifyReport {
         cost_before_s,
         cost_after_s: path_cost_s(path, limits),
         shortcuts,
     }
+}
+
+/// Greedy vertex reduction: from each kept waypoint, a straight motion to the farthest
+/// waypoint it can reach replaces the waypoints between. Returns the number of jumps made.
+fn reduce_vertices(si: &SpaceInformation, path: &mut JointPath, ptc: &Termination) -> usize {
+    let mut jumps = 0;
+    let mut i = 0;
+    while i + 2 < path.len() && !ptc.should_stop() {
+        let mut jumped = false;
+        for j in (i + 2..path.len()).rev() {
+            if si.motion.check_motion(&path[i], &path[j]) {
+                path.drain(i + 1..j);
+                jumps += 1;
+                jumped = true;
+                break;
+            }
+        }
+        if !jumped || i + 2 >= path.len() {
+            i += 1;
+        }
+    }
+    jumps
 }

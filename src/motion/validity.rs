@@ -1,7 +1,7 @@
 //! Validity of states and motions (OMPL's `StateValidityChecker` and `MotionValidator`),
 //! backed by the collision world with a safety margin. Planners see only these traits.
 
-use std::cell::Cell as Counter;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::cell::{CollisionPair, CollisionWorld, MotionCheck};
 use crate::kinematics::JointVector;
@@ -20,14 +20,21 @@ pub trait MotionValidator {
     fn counts(&self) -> (u64, u64);
 }
 
-/// A collision world with a margin, as both checkers. Joint limits are the space's business
+/// A collision world with a margin, as both checkers (shareable between threads: the
+/// roadmap's edges are checked in parallel). Joint limits are the space's business
 /// ([`super::StateSpace::satisfies_bounds`]); here only collisions count.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct WorldValidity {
     pub world: CollisionWorld,
     pub margin_m: f64,
-    valid: Counter<u64>,
-    invalid: Counter<u64>,
+    valid: AtomicU64,
+    invalid: AtomicU64,
+}
+
+impl Clone for WorldValidity {
+    fn clone(&self) -> Self {
+        WorldValidity::new(self.world.clone(), self.margin_m)
+    }
 }
 
 impl WorldValidity {
@@ -35,8 +42,8 @@ impl WorldValidity {
         WorldValidity {
             world,
             margin_m,
-            valid: Counter::new(0),
-            invalid: Counter::new(0),
+            valid: AtomicU64::new(0),
+            invalid: AtomicU64::new(0),
         }
     }
 
@@ -82,11 +89,14 @@ impl MotionValidator for WorldValidity {
                 MotionCheck::Free { .. }
             );
         let c = if free { &self.valid } else { &self.invalid };
-        c.set(c.get() + 1);
+        c.fetch_add(1, Ordering::Relaxed);
         free
     }
 
     fn counts(&self) -> (u64, u64) {
-        (self.valid.get(), self.invalid.get())
+        (
+            self.valid.load(Ordering::Relaxed),
+            self.invalid.load(Ordering::Relaxed),
+        )
     }
 }
