@@ -1,5 +1,7 @@
 //! Runs the planning queries of `benches/planning.rs` on the roadmap of a saved bundle, for
-//! profiling: `cargo run --release --example plan_profile -- BUNDLE [PARTS]`.
+//! profiling: `cargo run --release --example plan_profile -- BUNDLE [PARTS]`. With `eager` or
+//! `lazy` instead of a bundle it builds the plain 2000-node roadmap (no precomputed paths)
+//! with every edge checked offline, or with none, to measure what eager checking buys.
 
 use std::time::Instant;
 
@@ -12,7 +14,23 @@ use pickcell::precompute::CellBundle;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let cell = Cell::default_cell().expect("default cell");
-    let bundle = CellBundle::read(std::path::Path::new(&args[1]), &cell.digest).expect("bundle");
+    let plans0 = GraspPlan::all(&cell);
+    let t = Instant::now();
+    let roadmap = match args[1].as_str() {
+        "eager" => pickcell::motion::cell_roadmap::build_roadmap(&cell, &plans0, &Default::default(), &mut |_, _, _| {})
+            .expect("roadmap"),
+        "lazy" => {
+            let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans0).expect("worlds");
+            let space = pickcell::motion::JointSpace::new(&cell.robot.limits);
+            let si = pickcell::motion::SpaceInformation::of_world(&space, &worlds[0]);
+            let mut rm = pickcell::motion::Roadmap::new(Default::default(), &cell.robot.limits, worlds.len());
+            let seeds = pickcell::motion::cell_roadmap::key_configurations(&cell, &plans0, &worlds);
+            rm.sample(&si, &seeds, &mut |_, _| {});
+            rm
+        }
+        path => CellBundle::read(std::path::Path::new(path), &cell.digest).expect("bundle").content.roadmap,
+    };
+    println!("roadmap ready in {:.2} s: {} nodes, {} edges", t.elapsed().as_secs_f64(), roadmap.nodes.len(), roadmap.edges.len());
     let n: usize = args.get(2).and_then(|v| v.parse().ok()).unwrap_or(100);
     let plans = GraspPlan::all(&cell);
     let analyser = Analyser::new(&cell, &plans).expect("analyser");
@@ -26,7 +44,7 @@ fn main() {
         let problem = q.problem();
         let t = Instant::now();
         let plan = plan_motion(
-            &bundle.content.roadmap,
+            &roadmap,
             &world,
             &problem,
             &PlanBudget::default(),

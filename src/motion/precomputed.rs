@@ -97,12 +97,15 @@ pub fn extend_roadmap(
         margin,
     )
     .free();
+    // Smoothing ends after 30 shortcut attempts fail in a row, or after 100 ms; the query
+    // budget is far beyond what a roadmap query takes (the RRT-Connect fallback ends by its
+    // iteration count first).
     let budget = PlanBudget {
-        query: Duration::from_secs(2),
+        query: Duration::from_secs(30),
         smoothing: Duration::from_millis(100),
     };
     let smoothing = SimplifyParams {
-        max_failures: 200,
+        max_failures: 30,
         ..Default::default()
     };
     let half = [
