@@ -28,7 +28,7 @@ impl Default for PlanBudget {
     fn default() -> Self {
         PlanBudget {
             query: Duration::from_millis(500),
-            smoothing: Duration::from_millis(5),
+            smoothing: Duration::from_millis(3),
         }
     }
 }
