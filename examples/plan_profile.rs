@@ -14,25 +14,44 @@ use pickcell::precompute::CellBundle;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let cell = Cell::default_cell().expect("default cell");
-    let plans0 = GraspPlan::all(&cell);
+    let plans = GraspPlan::all(&cell);
     let t = Instant::now();
     let roadmap = match args[1].as_str() {
-        "eager" => pickcell::motion::cell_roadmap::build_roadmap(&cell, &plans0, &Default::default(), &mut |_, _, _| {})
-            .expect("roadmap"),
+        "eager" => pickcell::motion::cell_roadmap::build_roadmap(
+            &cell,
+            &plans,
+            &Default::default(),
+            &mut |_, _, _| {},
+        )
+        .expect("roadmap"),
         "lazy" => {
-            let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans0).expect("worlds");
+            let worlds =
+                pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
             let space = pickcell::motion::JointSpace::new(&cell.robot.limits);
             let si = pickcell::motion::SpaceInformation::of_world(&space, &worlds[0]);
-            let mut rm = pickcell::motion::Roadmap::new(Default::default(), &cell.robot.limits, worlds.len());
-            let seeds = pickcell::motion::cell_roadmap::key_configurations(&cell, &plans0, &worlds);
+            let mut rm = pickcell::motion::Roadmap::new(
+                Default::default(),
+                &cell.robot.limits,
+                worlds.len(),
+            );
+            let seeds = pickcell::motion::cell_roadmap::key_configurations(&cell, &plans, &worlds);
             rm.sample(&si, &seeds, &mut |_, _| {});
             rm
         }
-        path => CellBundle::read(std::path::Path::new(path), &cell.digest).expect("bundle").content.roadmap,
+        path => {
+            CellBundle::read(std::path::Path::new(path), &cell.digest)
+                .expect("bundle")
+                .content
+                .roadmap
+        }
     };
-    println!("roadmap ready in {:.2} s: {} nodes, {} edges", t.elapsed().as_secs_f64(), roadmap.nodes.len(), roadmap.edges.len());
+    println!(
+        "roadmap ready in {:.2} s: {} nodes, {} edges",
+        t.elapsed().as_secs_f64(),
+        roadmap.nodes.len(),
+        roadmap.edges.len()
+    );
     let n: usize = args.get(2).and_then(|v| v.parse().ok()).unwrap_or(100);
-    let plans = GraspPlan::all(&cell);
     let analyser = Analyser::new(&cell, &plans).expect("analyser");
     let queries = cycle_queries(&cell, &analyser, n, 20261215);
     let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
