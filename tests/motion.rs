@@ -513,3 +513,39 @@ fn blended_trajectories_are_faster_and_stay_within_the_limits_and_near_the_waypo
     let t = Trajectory::blended(&small, limits);
     assert!(check_trajectory(&t, Some(&icp[0]), &world.world, world.margin_m, limits).is_ok());
 }
+
+#[test]
+fn the_pick_approach_is_a_straight_tool_line_passed_by_the_gate() {
+    let cell = cell();
+    let plan = &GraspPlan::all(&cell)[0];
+    let part = cell.part_at(0.02, -0.03, 0.4, plan.stable_pose);
+    let open = cell.world_with(plan.pregrasp_opening_m, None).unwrap();
+    let tool0_near = plan.tool0_at_gp_near(&cell, &part);
+    let tool0_gp = plan.tool0_at_gp(&cell, &part);
+    let q_near = reach(&cell, &open, "GP*", &tool0_near, cell.safety_distance_m).free()[0];
+    let down = tool0_gp.translation.vector - tool0_near.translation.vector;
+    let traj = pickcell::motion::plan_tool_motion(
+        &cell,
+        &open,
+        &q_near,
+        &tool0_near,
+        &down,
+        cell.contact_clearance_m * 0.5,
+    )
+    .expect("the approach is free");
+    // independent check by FK: every sample on the segment GP* -> GP, orientation kept,
+    // ending at GP
+    for (_, q, _) in traj.sample(0.05) {
+        let t = cell.robot.fk_tool0(&q);
+        let off = t.translation.vector - tool0_near.translation.vector;
+        let along = off.dot(&down.normalize());
+        let across = (off - down.normalize() * along).norm();
+        // joint-linear between samples 10 mm apart: tens of micrometres off the line
+        assert!(across < 1e-4, "{across}");
+        assert!(along > -1e-9 && along < down.norm() + 1e-9);
+        assert!(t.rotation.angle_to(&tool0_near.rotation) < 1e-6);
+    }
+    let (end, _) = traj.state(traj.duration_s());
+    let t = cell.robot.fk_tool0(&end);
+    assert!((t.translation.vector - tool0_gp.translation.vector).norm() < 1e-9);
+}

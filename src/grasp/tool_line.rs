@@ -2,7 +2,8 @@
 //! straight line with a fixed orientation, the arm stays on one IK branch. The line is cut
 //! into short steps, each an exact joint-space motion check between the branch's
 //! configurations at its ends; the joint-linear path between two close samples leaves the
-//! line by far less than the margins (about `L^2 * curvature`: micrometres for 10 mm steps).
+//! line by far less than the margins (tens of micrometres for 10 mm steps: 21 um measured on
+//! a 40 mm approach, `tests/motion.rs`).
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 

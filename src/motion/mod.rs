@@ -22,7 +22,7 @@ pub mod validity;
 
 pub use error::MotionError;
 pub use gate::{GateFault, GateReport, check_trajectory};
-pub use plan::{MotionPlan, PlanBudget, plan_motion};
+pub use plan::{MotionPlan, PlanBudget, ToolMotionFault, plan_motion, plan_tool_motion};
 pub use planner::{Planner, SpaceInformation};
 pub use prm::{Prm, PrmParams, Roadmap, RoadmapEdge, Verdict};
 pub use problem::{JointPath, PlannerStatus, ProblemDefinition};

@@ -146,3 +146,51 @@ pub fn plan_motion(
     plan.trajectory = Some(trajectory);
     plan
 }
+
+/// Why a straight tool motion was not made.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ToolMotionFault {
+    Line(crate::grasp::ToolLineFault),
+    Gate(GateFault),
+}
+
+impl std::fmt::Display for ToolMotionFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ToolMotionFault::Line(x) => write!(f, "straight tool motion: {x}"),
+            ToolMotionFault::Gate(x) => write!(f, "refused by the safety gate: {x}"),
+        }
+    }
+}
+
+/// A short straight tool motion (GP* -> GP -> GP*, PP* -> PP -> PP*): the flange moves from
+/// `t_base_tool0` (where the arm is at `q_start`) by `shift_base_m` with its orientation
+/// kept, on `q_start`'s IK branch, sampled every [`crate::grasp::TOOL_LINE_STEP_M`], timed
+/// stop-and-go (so it stays on the checked joint segments, tens of micrometres from the line) and
+/// passed through the safety gate at `margin_m` (the contact clearance near the table or the
+/// fixture).
+///
+/// # Errors
+/// When the line leaves the branch's reach, nears a singularity or a limit, or the gate
+/// refuses it.
+pub fn plan_tool_motion(
+    cell: &crate::cell::Cell,
+    world: &crate::cell::CollisionWorld,
+    q_start: &crate::kinematics::JointVector,
+    t_base_tool0: &nalgebra::Isometry3<f64>,
+    shift_base_m: &nalgebra::Vector3<f64>,
+    margin_m: f64,
+) -> Result<Trajectory, ToolMotionFault> {
+    let configs = crate::grasp::tool_line_configs(cell, q_start, t_base_tool0, shift_base_m)
+        .map_err(ToolMotionFault::Line)?;
+    let trajectory = Trajectory::stop_and_go(&configs, &cell.robot.limits);
+    check_trajectory(
+        &trajectory,
+        Some(q_start),
+        world,
+        margin_m,
+        &cell.robot.limits,
+    )
+    .map_err(ToolMotionFault::Gate)?;
+    Ok(trajectory)
+}
