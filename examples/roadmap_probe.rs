@@ -1,3 +1,7 @@
+//! Builds the default cell's roadmap and extends it with the precomputed paths, printing the
+//! time of each stage and the connectivity per world:
+//! `cargo run --release --example roadmap_probe`.
+
 use pickcell::cell::Cell;
 use pickcell::grasp::GraspPlan;
 use pickcell::motion::PrmParams;
