@@ -93,7 +93,7 @@ pub fn build_roadmap(
         } else {
             format!("roadmap edges, carrying ({})", plans[i - 1].name)
         };
-        roadmap.check_edges_parallel(w, i, &mut |d, t| progress(&stage, d, t));
+        roadmap.check_edges(&si(w), i, &mut |d, t| progress(&stage, d, t));
     }
     Ok(roadmap)
 }

@@ -97,15 +97,15 @@ pub fn extend_roadmap(
         margin,
     )
     .free();
-    // Smoothing ends after 30 shortcut attempts fail in a row, or after 100 ms; the query
-    // budget is far beyond what a roadmap query takes (the RRT-Connect fallback ends by its
-    // iteration count first).
+    // Budgets far beyond what the searches take, so that they end by their own counts (30
+    // shortcut attempts failed in a row, the RRT-Connect iterations), not by the clock: the
+    // same cell gives the same paths however loaded the machine is.
     let budget = PlanBudget {
         query: Duration::from_secs(30),
-        smoothing: Duration::from_millis(100),
+        smoothing: Duration::from_secs(30),
     };
     let smoothing = SimplifyParams {
-        max_failures: 30,
+        max_failures: 20,
         ..Default::default()
     };
     let half = [
@@ -193,7 +193,11 @@ pub fn extend_roadmap(
     progress("precomputed paths", total, total);
     // the new nodes' other edges, checked in every world so the roadmap stays fully known
     for (w, world) in worlds.iter().enumerate() {
-        roadmap.check_edges_parallel(world, w, &mut |d, t| progress("new edges", d, t));
+        // one after another, in a fixed order: the solids' support searches start from where
+        // the last one ended, so checking in parallel would make borderline verdicts, and with
+        // them the roadmap, depend on the threads' timing
+        let si = SpaceInformation::of_world(&space, world);
+        roadmap.check_edges(&si, w, &mut |d, t| progress("new edges", d, t));
     }
     // the fixed paths: ICP <-> PP* for every pair of configurations
     for (i, a) in icp.iter().enumerate() {

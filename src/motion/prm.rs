@@ -153,39 +153,6 @@ impl Roadmap {
         free
     }
 
-    /// As [`Roadmap::check_edges`] with a collision world, on every core (rayon): the
-    /// offline build's edges are independent of each other.
-    pub fn check_edges_parallel(
-        &mut self,
-        validity: &super::validity::WorldValidity,
-        world: usize,
-        progress: &mut dyn FnMut(usize, usize),
-    ) -> usize {
-        use super::validity::MotionValidator;
-        use rayon::prelude::*;
-        let total = self.edges.len();
-        let nodes = &self.nodes;
-        let mut done = 0;
-        for chunk in self.edges.chunks_mut(512) {
-            chunk.par_iter_mut().for_each(|e| {
-                if e.verdicts[world] == Verdict::Unknown {
-                    let (a, b) = (&nodes[e.a as usize], &nodes[e.b as usize]);
-                    e.verdicts[world] = if validity.check_motion(a, b) {
-                        Verdict::Free
-                    } else {
-                        Verdict::Blocked
-                    };
-                }
-            });
-            done += chunk.len();
-            progress(done, total);
-        }
-        self.edges
-            .iter()
-            .filter(|e| e.verdicts[world] == Verdict::Free)
-            .count()
-    }
-
     /// Adds a path known to be free in `world` (its waypoints as nodes, consecutive ones
     /// joined with the verdict free), each new node also joined to its nearest neighbours.
     pub fn add_path(&mut self, si: &SpaceInformation, path: &[JointVector], world: usize) {
