@@ -5,5 +5,6 @@
 pub mod camera;
 pub mod reference;
 pub mod render;
+pub mod segment;
 
 pub use camera::PinholeCamera;

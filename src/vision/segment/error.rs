@@ -1,0 +1,23 @@
+//! Why a frame cannot be segmented.
+
+use thiserror::Error;
+
+/// Errors of [`super`]: bad frame buffers and frames without a usable backlight.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum SegmentError {
+    #[error("segment: image has a zero dimension ({width}x{height})")]
+    ZeroSize { width: u32, height: u32 },
+    #[error("segment: image of {width}x{height} exceeds the {max} pixel limit")]
+    TooLarge { width: u32, height: u32, max: u64 },
+    #[error("segment: {width}x{height} image needs {expected} bytes, got {got}")]
+    LengthMismatch {
+        width: u32,
+        height: u32,
+        expected: u64,
+        got: usize,
+    },
+    /// The brightest populated part of the histogram is too dark to be the lamp (lamp off,
+    /// lens cap on, camera pointed away from the table): thresholding would be meaningless.
+    #[error("segment: no backlight (bright mode at grey level {level}, need >= {min})")]
+    NoBacklight { level: u8, min: u8 },
+}

@@ -1,0 +1,93 @@
+//! An 8-bit single-channel frame whose size has been checked once, so everything downstream
+//! can index it without bounds worries.
+
+use super::SegmentError;
+
+/// Frames larger than this (100 MP) are refused: the camera gives 5 MP, and a bound keeps a
+/// corrupt header from making us allocate or loop over gigabytes.
+pub const MAX_PIXELS: u64 = 100_000_000;
+
+/// A row-major mono8 image, `pixels.len() == width * height`, both dimensions non-zero.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Mono8Image {
+    width: u32,
+    height: u32,
+    pixels: Vec<u8>,
+}
+
+impl Mono8Image {
+    /// Takes ownership of raw bytes after checking their size (the bytes come from outside:
+    /// a camera driver or a file, so a wrong length is an error, not a panic).
+    pub fn new(width: u32, height: u32, pixels: Vec<u8>) -> Result<Mono8Image, SegmentError> {
+        check_size(width, height, pixels.len())?;
+        Ok(Mono8Image {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// [`Self::new`] on a copy of borrowed bytes (checked before copying).
+    pub fn from_slice(width: u32, height: u32, pixels: &[u8]) -> Result<Mono8Image, SegmentError> {
+        check_size(width, height, pixels.len())?;
+        Ok(Mono8Image {
+            width,
+            height,
+            pixels: pixels.to_vec(),
+        })
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// All pixels, row-major.
+    pub fn pixels(&self) -> &[u8] {
+        &self.pixels
+    }
+
+    /// Row `v` (`v < height`).
+    pub fn row(&self, v: u32) -> &[u8] {
+        let w = self.width as usize;
+        &self.pixels[v as usize * w..(v as usize + 1) * w]
+    }
+
+    /// The grey level at `(u, v)`, `None` outside the image.
+    pub fn get(&self, u: u32, v: u32) -> Option<u8> {
+        (u < self.width && v < self.height)
+            .then(|| self.pixels[v as usize * self.width as usize + u as usize])
+    }
+
+    /// Gives the buffer back (to reuse it for the next frame).
+    pub fn into_pixels(self) -> Vec<u8> {
+        self.pixels
+    }
+}
+
+/// Non-zero dimensions, at most [`MAX_PIXELS`], and exactly `width * height` bytes.
+fn check_size(width: u32, height: u32, len: usize) -> Result<(), SegmentError> {
+    if width == 0 || height == 0 {
+        return Err(SegmentError::ZeroSize { width, height });
+    }
+    let n = u64::from(width) * u64::from(height);
+    if n > MAX_PIXELS {
+        return Err(SegmentError::TooLarge {
+            width,
+            height,
+            max: MAX_PIXELS,
+        });
+    }
+    if len as u64 != n {
+        return Err(SegmentError::LengthMismatch {
+            width,
+            height,
+            expected: n,
+            got: len,
+        });
+    }
+    Ok(())
+}
