@@ -59,8 +59,8 @@ fn main() {
         };
         let mut pixels = renderer.render_mono8(&scene, &Shading::default());
         degrade(&mut pixels, camera.width_px, camera.height_px, &mut rng);
-        let img = Mono8Image::from_slice(camera.width_px, camera.height_px, &pixels)
-            .expect("frame size");
+        let img =
+            Mono8Image::from_slice(camera.width_px, camera.height_px, &pixels).expect("frame size");
         let seg = segment(&img).expect("a frame with backlight");
         let png = dir.join(format!("frame_{k}.png"));
         GrayImage::from_raw(camera.width_px, camera.height_px, pixels)

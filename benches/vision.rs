@@ -1,0 +1,69 @@
+//! Segmentation benchmark on the frames of `examples/write_frames.rs` (the same PNGs the
+//! OpenCV peer `benches/peers/vision_peer.py` reads): `cargo bench --bench vision`.
+//!
+//! - `vision/segment`: histogram, backlight threshold and 8-connected blobs with stats, one
+//!   frame per iteration, cycling through the frames (compare with the peer's
+//!   `calcHist+level+threshold+connectedComponentsWithStats(8)`).
+//! - `vision/label_only`: the labelling at a known level (the peer's
+//!   `threshold+connectedComponentsWithStats(8) only`).
+//!
+//! Frames are read from `$PICKCELL_FRAMES` or `target/frames` (write them first:
+//! `cargo run --release --example write_frames`).
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use pickcell::vision::segment::{Mono8Image, Threshold, label_dark, segment};
+
+fn frames() -> Vec<Mono8Image> {
+    let dir = std::env::var_os("PICKCELL_FRAMES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/frames"));
+    let mut paths: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}; run the write_frames example", dir.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "png"))
+        .collect();
+    paths.sort();
+    assert!(!paths.is_empty(), "no frames in {}", dir.display());
+    println!("{} frames from {}", paths.len(), dir.display());
+    paths
+        .iter()
+        .map(|p| {
+            let g = image::open(p).expect("a PNG").into_luma8();
+            let (w, h) = g.dimensions();
+            Mono8Image::new(w, h, g.into_raw()).expect("frame size")
+        })
+        .collect()
+}
+
+fn bench_segment(c: &mut Criterion) {
+    let frames = frames();
+    let levels: Vec<Threshold> = frames
+        .iter()
+        .map(|f| Threshold::of_image(f).expect("backlight"))
+        .collect();
+    let mut group = c.benchmark_group("vision");
+    group
+        .sample_size(30)
+        .measurement_time(Duration::from_secs(6));
+    let mut k = 0;
+    group.bench_function("segment", |b| {
+        b.iter(|| {
+            k = (k + 1) % frames.len();
+            black_box(segment(black_box(&frames[k])).expect("backlight"))
+        })
+    });
+    group.bench_function("label_only", |b| {
+        b.iter(|| {
+            k = (k + 1) % frames.len();
+            black_box(label_dark(black_box(&frames[k]), levels[k]))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_segment);
+criterion_main!(benches);
