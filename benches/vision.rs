@@ -7,8 +7,9 @@
 //! - `vision/label_only`: the labelling at a known level (the peer's
 //!   `threshold+connectedComponentsWithStats(8) only`).
 //!
-//! Frames are read from `$PICKCELL_FRAMES` or `target/frames` (write them first:
-//! `cargo run --release --example write_frames`).
+//! Frames are read from `$PICKCELL_FRAMES` or `target/frames` (written by
+//! `cargo run --release --example write_frames`, which the OpenCV peer reads too); when there
+//! are none, the same seeded frames are rendered in memory.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -22,12 +23,22 @@ fn frames() -> Vec<Mono8Image> {
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/frames"));
     let mut paths: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{}: {e}; run the write_frames example", dir.display()))
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "png"))
-        .collect();
+        .map(|d| {
+            d.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "png"))
+                .collect()
+        })
+        .unwrap_or_default();
     paths.sort();
-    assert!(!paths.is_empty(), "no frames in {}", dir.display());
+    if paths.is_empty() {
+        // the write_frames example's defaults: 3 frames, 10 parts, seed 1
+        println!("no frames in {}: rendering them (seed 1)", dir.display());
+        let cell = pickcell::cell::Cell::default_cell().expect("default cell");
+        return pickcell::sim::frames::flat_part_frames(&cell, 3, 10, 1)
+            .into_iter()
+            .map(|f| Mono8Image::new(f.width_px, f.height_px, f.pixels).expect("frame size"))
+            .collect();
+    }
     println!("{} frames from {}", paths.len(), dir.display());
     paths
         .iter()

@@ -10,17 +10,8 @@ use std::path::PathBuf;
 
 use image::GrayImage;
 use pickcell::cell::Cell;
-use pickcell::vision::PinholeCamera;
-use pickcell::vision::render::{Renderer, Scene, Shading, TableGeometry};
+use pickcell::sim::frames::flat_part_frames;
 use pickcell::vision::segment::{Mono8Image, segment};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
-/// Relative fall-off of the light at the image corners' radius (`1 - VIGNETTE * r^2`, `r`
-/// from the centre over half the width), like the synthetic frame of `vision_bench.py`.
-const VIGNETTE: f64 = 0.17;
-/// Standard deviation of the additive sensor noise, grey levels.
-const NOISE_SIGMA: f64 = 3.0;
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -31,39 +22,15 @@ fn main() {
     std::fs::create_dir_all(&dir).expect("create the output directory");
     println!("seed {seed}");
     let cell = Cell::default_cell().expect("default cell");
-    let camera = PinholeCamera::from_spec(&cell.file.camera);
-    let renderer = Renderer::new(&camera);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let normal = nalgebra::Vector3::from(cell.file.grasps[0].rest_normal_part);
-    let half = cell
-        .file
-        .light_table
-        .inner_size_mm
-        .map(|v| v * 0.5e-3 - 0.015);
-    for k in 0..frames {
-        let poses: Vec<_> = (0..n)
-            .map(|_| {
-                cell.part_on_table(
-                    rng.random_range(-half[0]..half[0]),
-                    rng.random_range(-half[1]..half[1]),
-                    rng.random_range(0.0..std::f64::consts::TAU),
-                    &normal,
-                )
-            })
-            .collect();
-        let scene = Scene {
-            t_base_camera: cell.t_base_tool0_icp * cell.t_tool0_camera,
-            camera,
-            table: TableGeometry::from_spec(&cell.file.light_table, cell.t_base_table),
-            parts: poses.iter().map(|p| (&cell.part.mesh, *p)).collect(),
-        };
-        let mut pixels = renderer.render_mono8(&scene, &Shading::default());
-        degrade(&mut pixels, camera.width_px, camera.height_px, &mut rng);
-        let img =
-            Mono8Image::from_slice(camera.width_px, camera.height_px, &pixels).expect("frame size");
+    for (k, frame) in flat_part_frames(&cell, frames, n, seed)
+        .into_iter()
+        .enumerate()
+    {
+        let (w, h, pixels) = (frame.width_px, frame.height_px, frame.pixels);
+        let img = Mono8Image::from_slice(w, h, &pixels).expect("frame size");
         let seg = segment(&img).expect("a frame with backlight");
         let png = dir.join(format!("frame_{k}.png"));
-        GrayImage::from_raw(camera.width_px, camera.height_px, pixels)
+        GrayImage::from_raw(w, h, pixels)
             .expect("frame size")
             .save(&png)
             .expect("write the PNG");
@@ -82,8 +49,8 @@ fn main() {
             .collect();
         let json = serde_json::json!({
             "png": png.file_name().and_then(|s| s.to_str()),
-            "width": camera.width_px,
-            "height": camera.height_px,
+            "width": w,
+            "height": h,
             "backlight": seg.threshold.backlight,
             "level": seg.threshold.level,
             "blobs": blobs,
@@ -99,19 +66,5 @@ fn main() {
             seg.blobs.len(),
             seg.blobs.iter().filter(|b| !b.touches_border).count()
         );
-    }
-}
-
-/// Vignetting (multiplicative, radial) and Gaussian noise (Box-Muller), clamped to 0..=255.
-fn degrade(pixels: &mut [u8], w: u32, h: u32, rng: &mut ChaCha8Rng) {
-    let (cx, cy, r0) = (f64::from(w) / 2.0, f64::from(h) / 2.0, f64::from(w) / 2.0);
-    for (i, p) in pixels.iter_mut().enumerate() {
-        let (u, v) = ((i % w as usize) as f64 + 0.5, (i / w as usize) as f64 + 0.5);
-        let r2 = ((u - cx).powi(2) + (v - cy).powi(2)) / (r0 * r0);
-        let (a, b): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
-        let noise = NOISE_SIGMA * (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos();
-        *p = (f64::from(*p) * (1.0 - VIGNETTE * r2) + noise)
-            .round()
-            .clamp(0.0, 255.0) as u8;
     }
 }

@@ -14,6 +14,7 @@
 //! - [`grasp`]: grasp plans, their validation, pickability analysis and statistics.
 //! - [`motion`]: the joint-space time model and motion primitives.
 //! - [`precompute`]: the offline stage and the versioned cell bundle it writes.
+//! - [`sim`]: simulated inputs (camera frames with the defects of real ones).
 //! - [`pictures`]: shaded pictures for people (stable poses).
 //! - [`vision`]: the camera model (pinhole, Brown-Conrady distortion).
 
@@ -25,4 +26,5 @@ pub mod kinematics;
 pub mod motion;
 pub mod pictures;
 pub mod precompute;
+pub mod sim;
 pub mod vision;
