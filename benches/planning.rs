@@ -9,7 +9,8 @@
 //! (per joint: its travel along the path at full speed plus the acceleration time, the
 //! largest over joints); a query that fails is given to RRT-Connect for 10 s to tell whether
 //! it was feasible. Criterion then times a cycling subset. PICKCELL_QUERIES sets how many
-//! parts (3 queries each; default 500).
+//! parts (3 queries each; default 500, or 20 when run as a test by `cargo test --all-targets`,
+//! which does not pass `--bench`).
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -80,7 +81,11 @@ fn setup() -> Setup {
     let n: usize = std::env::var("PICKCELL_QUERIES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(500);
+        .unwrap_or(if std::env::args().any(|a| a == "--bench") {
+            500
+        } else {
+            20
+        });
     let analyser = Analyser::new(&cell, &plans).expect("analyser");
     let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
     let queries = cycle_queries(&cell, &analyser, n, SEED)
