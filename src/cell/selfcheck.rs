@@ -87,7 +87,7 @@ pub fn check_cell(cell: &Cell) -> Result<CellReport, CellError> {
 
     for (i, grasp) in cell.file.grasps.iter().enumerate() {
         let key = format!("grasps[{i}]");
-        for reach in grasp_poses(cell, grasp)? {
+        for reach in grasp_poses(cell, grasp, cell.part.grasp_poses[i])? {
             if reach.free().is_empty() {
                 problems.push(Problem {
                     key: key.clone(),
@@ -112,7 +112,7 @@ pub fn check_cell(cell: &Cell) -> Result<CellReport, CellError> {
     }
 
     let wall_probes = match cell.file.grasps.first() {
-        Some(grasp) => wall_probes(cell, grasp)?,
+        Some(grasp) => wall_probes(cell, grasp, cell.part.grasp_poses[0])?,
         None => Vec::new(),
     };
     Ok(CellReport {
@@ -178,8 +178,8 @@ pub fn reach(
     }
 }
 
-/// PP, PP*, GP (a part at the table centre) and GP* of one grasp.
-fn grasp_poses(cell: &Cell, grasp: &GraspSpec) -> Result<Vec<PoseReach>, CellError> {
+/// PP, PP*, GP (a part at the table centre, in stable pose `pose`) and GP* of one grasp.
+fn grasp_poses(cell: &Cell, grasp: &GraspSpec, pose: usize) -> Result<Vec<PoseReach>, CellError> {
     let t_part_tcp = Cell::t_part_tcp(grasp);
     let pre_m = grasp.pregrasp_opening_mm * 1e-3;
     // the part is carried, and at PP it sits in the fixture (GP* is checked the same way:
@@ -192,8 +192,7 @@ fn grasp_poses(cell: &Cell, grasp: &GraspSpec) -> Result<Vec<PoseReach>, CellErr
         Translation3::from(cell.t_base_fixture.rotation * retreat_fixture) * t_base_part_pp;
     let tool0_pp_near = cell.tool0_for_tcp(&(t_base_part_pp_near * t_part_tcp));
 
-    let rest_normal = Vector3::from(grasp.rest_normal_part);
-    let t_base_part_gp = cell.part_on_table(0.0, 0.0, 0.0, &rest_normal);
+    let t_base_part_gp = cell.part_at(0.0, 0.0, 0.0, pose);
     let tool0_gp = cell.tool0_for_tcp(&(t_base_part_gp * t_part_tcp));
     let retreat_table = Vector3::from(grasp.pick_retreat_mm) * 1e-3;
     let t_base_part_gp_near =
@@ -250,11 +249,11 @@ fn markers_from_icp(cell: &Cell) -> Vec<Option<nalgebra::Point2<f64>>> {
 }
 
 /// The gripper alone (paper 6.2) at the pre-grasp opening around a part whose TCP is
-/// `distance` from each inner wall face, the fingers closing towards the wall.
-fn wall_probes(cell: &Cell, grasp: &GraspSpec) -> Result<Vec<WallProbe>, CellError> {
+/// `distance` from each inner wall face, the fingers closing towards the wall; the part lies
+/// in stable pose `pose`.
+fn wall_probes(cell: &Cell, grasp: &GraspSpec, pose: usize) -> Result<Vec<WallProbe>, CellError> {
     let world = cell.world_with(grasp.pregrasp_opening_mm * 1e-3, None)?;
     let t_part_tcp = Cell::t_part_tcp(grasp);
-    let rest_normal = Vector3::from(grasp.rest_normal_part);
     let half = [
         cell.file.light_table.inner_size_mm[0] * 0.5e-3,
         cell.file.light_table.inner_size_mm[1] * 0.5e-3,
@@ -267,7 +266,7 @@ fn wall_probes(cell: &Cell, grasp: &GraspSpec) -> Result<Vec<WallProbe>, CellErr
     ];
     for (wall, yaw, n) in walls {
         for d_mm in WALL_PROBE_MM {
-            let t_base_part = cell.part_on_table(0.0, 0.0, yaw, &rest_normal);
+            let t_base_part = cell.part_at(0.0, 0.0, yaw, pose);
             let tcp_table = cell.t_base_table.inverse() * (t_base_part * t_part_tcp);
             let along = tcp_table.translation.x * n[0] + tcp_table.translation.y * n[1];
             let wall_at = half[0] * n[0].abs() + half[1] * n[1].abs();
