@@ -57,18 +57,25 @@ fn setup() -> Setup {
     let cell = Cell::default_cell().expect("default cell");
     let plans = GraspPlan::all(&cell);
     let t = Instant::now();
-    let mut roadmap =
-        build_roadmap(&cell, &plans, &PrmParams::default(), &mut |_, _, _| {}).expect("roadmap");
-    let build_s = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let extension = pickcell::motion::precomputed::extend_roadmap(
+    let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
+    let mut roadmap = build_roadmap(
         &cell,
         &plans,
+        &worlds,
+        &PrmParams::default(),
+        &mut |_, _, _| {},
+    );
+    let build_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let analyser = Analyser::new(&cell, &plans).expect("analyser");
+    let extension = pickcell::motion::precomputed::extend_roadmap(
+        &cell,
+        &analyser,
+        &worlds,
         &mut roadmap,
         &Default::default(),
         &mut |_, _, _| {},
-    )
-    .expect("precomputed paths");
+    );
     println!(
         "roadmap: 2000 nodes, k = 5, built in {build_s:.2} s; with {} precomputed paths ({} of {} cases pickable): {} nodes, {} edges, {:.2} s more (seed {SEED})",
         extension.paths_added,
@@ -86,8 +93,6 @@ fn setup() -> Setup {
         } else {
             20
         });
-    let analyser = Analyser::new(&cell, &plans).expect("analyser");
-    let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
     let queries = cycle_queries(&cell, &analyser, n, SEED)
         .into_iter()
         .map(|q| {

@@ -16,17 +16,16 @@ fn main() {
     let cell = Cell::default_cell().expect("default cell");
     let plans = GraspPlan::all(&cell);
     let t = Instant::now();
+    let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
     let roadmap = match args[1].as_str() {
         "eager" => pickcell::motion::cell_roadmap::build_roadmap(
             &cell,
             &plans,
+            &worlds,
             &Default::default(),
             &mut |_, _, _| {},
-        )
-        .expect("roadmap"),
+        ),
         "lazy" => {
-            let worlds =
-                pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
             let space = pickcell::motion::JointSpace::new(&cell.robot.limits);
             let si = pickcell::motion::SpaceInformation::of_world(&space, &worlds[0]);
             let mut rm = pickcell::motion::Roadmap::new(
@@ -54,7 +53,6 @@ fn main() {
     let n: usize = args.get(2).and_then(|v| v.parse().ok()).unwrap_or(100);
     let analyser = Analyser::new(&cell, &plans).expect("analyser");
     let queries = cycle_queries(&cell, &analyser, n, 20261215);
-    let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).expect("worlds");
     let mut times = [Vec::new(), Vec::new(), Vec::new()];
     let mut stages = [0.0f64; 3];
     let mut checks = [(0u64, 0u64, 0.0f64, 0.0f64); 3];

@@ -13,14 +13,20 @@ fn main() {
     let plans = GraspPlan::all(&cell);
     let t = Instant::now();
     let mut last = String::new();
-    let mut rm = build_roadmap(&cell, &plans, &PrmParams::default(), &mut |s, d, n| {
-        if s != last {
-            eprintln!("{:.2}s {s}", t.elapsed().as_secs_f64());
-            last = s.to_string();
-        }
-        let _ = (d, n);
-    })
-    .unwrap();
+    let worlds = pickcell::motion::cell_roadmap::roadmap_worlds(&cell, &plans).unwrap();
+    let mut rm = build_roadmap(
+        &cell,
+        &plans,
+        &worlds,
+        &PrmParams::default(),
+        &mut |s, d, n| {
+            if s != last {
+                eprintln!("{:.2}s {s}", t.elapsed().as_secs_f64());
+                last = s.to_string();
+            }
+            let _ = (d, n);
+        },
+    );
     eprintln!(
         "{:.2}s done: {} nodes {} edges",
         t.elapsed().as_secs_f64(),
@@ -39,14 +45,15 @@ fn main() {
         );
     }
     let t = Instant::now();
+    let analyser = pickcell::grasp::Analyser::new(&cell, &plans).unwrap();
     let rep = pickcell::motion::precomputed::extend_roadmap(
         &cell,
-        &plans,
+        &analyser,
+        &worlds,
         &mut rm,
         &Default::default(),
         &mut |_, _, _| {},
-    )
-    .unwrap();
+    );
     eprintln!(
         "{:.2}s extended: cases {} pickable {} added {} failed {} stored {}; now {} nodes {} edges",
         t.elapsed().as_secs_f64(),

@@ -71,17 +71,18 @@ pub fn key_configurations(
     out
 }
 
-/// Builds the roadmap: nodes valid empty-handed, each edge checked in every world.
-/// `progress(stage, done, total)`.
+/// Builds the roadmap: nodes valid empty-handed, each edge checked in every world of
+/// `worlds` (those of [`roadmap_worlds`], built once by the caller so that their collision
+/// caches serve every later stage too). `progress(stage, done, total)`.
 pub fn build_roadmap(
     cell: &Cell,
     plans: &[GraspPlan],
+    worlds: &[WorldValidity],
     params: &PrmParams,
     progress: &mut dyn FnMut(&str, usize, usize),
-) -> Result<Roadmap, super::MotionError> {
+) -> Roadmap {
     let space = JointSpace::new(&cell.robot.limits);
-    let worlds = roadmap_worlds(cell, plans)?;
-    let seeds = key_configurations(cell, plans, &worlds);
+    let seeds = key_configurations(cell, plans, worlds);
     let mut roadmap = Roadmap::new(*params, &cell.robot.limits, worlds.len());
     let si = |w| SpaceInformation::of_world(&space, w);
     roadmap.sample(&si(&worlds[0]), &seeds, &mut |d, t| {
@@ -95,5 +96,5 @@ pub fn build_roadmap(
         };
         roadmap.check_edges(&si(w), i, &mut |d, t| progress(&stage, d, t));
     }
-    Ok(roadmap)
+    roadmap
 }

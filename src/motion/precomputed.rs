@@ -9,10 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::cell::Cell;
 use crate::cell::selfcheck::reach;
-use crate::grasp::{Analyser, GraspPlan};
+use crate::grasp::Analyser;
 use crate::kinematics::JointVector;
 
-use super::cell_roadmap::roadmap_worlds;
 use super::plan::{PlanBudget, plan_motion};
 use super::planner::SpaceInformation;
 use super::prm::Roadmap;
@@ -64,21 +63,24 @@ pub struct PrecomputeReport {
     pub stored: Vec<StoredPath>,
 }
 
-/// Plans the grid's cases and the fixed paths and adds them to `roadmap` (whose worlds are
-/// those of [`roadmap_worlds`]); `progress(stage, done, total)`.
+/// Plans the grid's cases and the fixed paths and adds them to `roadmap`, whose worlds are
+/// `worlds` (those of [`super::cell_roadmap::roadmap_worlds`]); `analyser` is the grasp
+/// analysis of the cell's plans. `progress(stage, done, total)`.
 pub fn extend_roadmap(
     cell: &Cell,
-    plans: &[GraspPlan],
+    analyser: &Analyser,
+    worlds: &[WorldValidity],
     roadmap: &mut Roadmap,
     grid: &PrecomputeGrid,
     progress: &mut dyn FnMut(&str, usize, usize),
-) -> Result<PrecomputeReport, super::MotionError> {
+) -> PrecomputeReport {
     let mut report = PrecomputeReport::default();
-    let Some(plan) = plans.first() else {
-        return Ok(report);
+    let Some(plan) = analyser.plans().next() else {
+        return report;
     };
-    let worlds = roadmap_worlds(cell, plans)?;
-    let analyser = Analyser::new(cell, plans)?;
+    if worlds.len() < 2 {
+        return report;
+    }
     let space = JointSpace::new(&cell.robot.limits);
     let margin = cell.safety_distance_m;
     let icp = reach(
@@ -97,7 +99,7 @@ pub fn extend_roadmap(
         margin,
     )
     .free();
-    // Budgets far beyond what the searches take, so that they end by their own counts (30
+    // Budgets far beyond what the searches take, so that they end by their own counts (20
     // shortcut attempts failed in a row, the RRT-Connect iterations), not by the clock: the
     // same cell gives the same paths however loaded the machine is.
     let budget = PlanBudget {
@@ -150,7 +152,7 @@ pub fn extend_roadmap(
                 report.cases += 1;
                 let yaw = std::f64::consts::TAU * k as f64 / grid.yaw_count as f64;
                 let (x, y) = (at(ix, grid.x_count, half[0]), at(iy, grid.y_count, half[1]));
-                let Some(part) = pickable_at(cell, &analyser, 0, x, y, yaw) else {
+                let Some(part) = pickable_at(cell, analyser, 0, x, y, yaw) else {
                     continue;
                 };
                 report.pickable_cases += 1;
@@ -233,5 +235,5 @@ pub fn extend_roadmap(
             }
         }
     }
-    Ok(report)
+    report
 }

@@ -16,7 +16,7 @@ pub use error::BundleError;
 use crate::cell::Cell;
 use crate::grasp::{Analyser, DropParams, GraspPlan, drop_statistics, validate_plan};
 use crate::motion::PrmParams;
-use crate::motion::cell_roadmap::build_roadmap;
+use crate::motion::cell_roadmap::{build_roadmap, roadmap_worlds};
 use crate::motion::precomputed::{PrecomputeGrid, extend_roadmap};
 use crate::vision::reference::ReferenceDb;
 
@@ -89,9 +89,12 @@ pub fn precompute(
         yaw_count: spec.precomputed_grid[2],
         wall_margin_m: spec.precomputed_wall_margin_mm * 1e-3,
     };
-    let mut roadmap = build_roadmap(cell, &plans, &prm, &mut |s, d, t| progress(s, d, t))?;
+    let worlds = roadmap_worlds(cell, &plans).map_err(crate::motion::MotionError::from)?;
+    let mut roadmap = build_roadmap(cell, &plans, &worlds, &prm, &mut |s, d, t| {
+        progress(s, d, t)
+    });
     lap("roadmap", &mut times);
-    let precomputed = extend_roadmap(cell, &plans, &mut roadmap, &grid, progress)?;
+    let precomputed = extend_roadmap(cell, &analyser, &worlds, &mut roadmap, &grid, progress);
     lap("precomputed paths", &mut times);
     tracing::info!(
         nodes = roadmap.nodes.len(),
