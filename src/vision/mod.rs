@@ -6,5 +6,7 @@ pub mod camera;
 pub mod reference;
 pub mod render;
 pub mod segment;
+pub mod table_view;
 
 pub use camera::PinholeCamera;
+pub use table_view::TableView;
