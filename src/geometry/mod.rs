@@ -24,6 +24,7 @@
 
 mod error;
 mod hull;
+pub mod hull2d;
 mod mass;
 mod mesh;
 mod obj;

@@ -90,6 +90,26 @@ impl Canvas {
         }
     }
 
+    /// A line from `a` to `b` (pixel coordinates), `width` pixels thick, drawn over
+    /// everything and clipped to the canvas.
+    pub fn line(&mut self, a: [f64; 2], b: [f64; 2], width: i64, colour: [u8; 3]) {
+        if !(a.iter().chain(&b).all(|v| v.is_finite())) {
+            return;
+        }
+        let n = ((b[0] - a[0]).abs().max((b[1] - a[1]).abs()).ceil() as i64).clamp(1, 100_000);
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+            self.rect(
+                x as i64 - width / 2,
+                y as i64 - width / 2,
+                width,
+                width,
+                colour,
+            );
+        }
+    }
+
     /// `text` (digits, `.`, `%`, `#`, space) at (x, y), each font pixel `scale` pixels wide.
     pub fn text(&mut self, x: i64, y: i64, text: &str, scale: i64, colour: [u8; 3]) {
         for (k, c) in text.chars().enumerate() {

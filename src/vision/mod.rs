@@ -3,6 +3,7 @@
 //! (paper 6.1).
 
 pub mod camera;
+pub mod perceive;
 pub mod reference;
 pub mod render;
 pub mod segment;

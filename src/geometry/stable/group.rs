@@ -186,37 +186,14 @@ pub(super) fn support_margin(
 }
 
 /// Signed distance from the origin to the boundary of the 2D convex hull of `pts`.
-fn signed_distance_to_hull_2d(mut pts: Vec<Vector2<f64>>) -> f64 {
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup();
-    if pts.len() < 3 {
+fn signed_distance_to_hull_2d(pts: Vec<Vector2<f64>>) -> f64 {
+    let hull = crate::geometry::hull2d::convex_hull_2d(pts);
+    if hull.len() < 3 {
         return f64::NEG_INFINITY;
     }
     let cross = |o: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>| {
         (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
     };
-    // Andrew's monotone chain, counter-clockwise.
-    let mut hull: Vec<Vector2<f64>> = Vec::with_capacity(2 * pts.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Vector2<f64>>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
-        for p in iter {
-            while hull.len() >= start + 2
-                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(*p);
-        }
-        hull.pop();
-    }
-    if hull.len() < 3 {
-        return f64::NEG_INFINITY;
-    }
     let o = Vector2::zeros();
     let mut inside = true;
     let mut dist = f64::INFINITY;

@@ -37,6 +37,46 @@ impl Mono8Image {
         })
     }
 
+    /// The pixels of an image message (sensor_msgs/Image): `encoding` must be `mono8` (or
+    /// its OpenCV name `8UC1`), `step` at least `width`, and `data` exactly `height * step`
+    /// bytes (rows padded to `step` are unpadded here).
+    pub fn from_message(
+        encoding: &str,
+        width: u32,
+        height: u32,
+        step: u32,
+        data: &[u8],
+    ) -> Result<Mono8Image, SegmentError> {
+        if !matches!(encoding, "mono8" | "8UC1") {
+            return Err(SegmentError::Encoding {
+                encoding: encoding.to_owned(),
+            });
+        }
+        if width == 0 || height == 0 {
+            return Err(SegmentError::ZeroSize { width, height });
+        }
+        let expected = u64::from(height) * u64::from(step);
+        if step < width || expected != data.len() as u64 {
+            return Err(SegmentError::StepMismatch {
+                encoding: encoding.to_owned(),
+                width,
+                height,
+                step,
+                expected,
+                got: data.len(),
+            });
+        }
+        if step == width {
+            return Mono8Image::from_slice(width, height, data);
+        }
+        check_size(width, height, width as usize * height as usize)?;
+        let mut pixels = Vec::with_capacity(width as usize * height as usize);
+        for row in data.chunks_exact(step as usize) {
+            pixels.extend_from_slice(&row[..width as usize]);
+        }
+        Mono8Image::new(width, height, pixels)
+    }
+
     pub fn width(&self) -> u32 {
         self.width
     }

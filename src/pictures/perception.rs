@@ -1,0 +1,139 @@
+//! The perception debug picture, like the paper's Figure 7: the camera image in grey with
+//! every object classified by colour, the identified parts' silhouettes as the localiser
+//! placed them, their frames, the through-holes found, and the markers.
+//!
+//! Colours: identified parts green (outline of the part rendered at the found pose, a cross at
+//! its origin, a line along its x axis, the stable pose number beside it); obstacles outlined
+//! by their reason: tangled red, on a wall orange, not settled magenta, similar-looking poses
+//! yellow, localisation failed blue, no markers grey; markers cyan crosses; holes found in a
+//! blob small white crosses.
+
+use image::RgbImage;
+
+use crate::pictures::Canvas;
+use crate::vision::TableView;
+use crate::vision::perceive::{ObjectClass, Reason, Scene};
+use crate::vision::render::Renderer;
+use crate::vision::segment::Mono8Image;
+
+const GREEN: [u8; 3] = [40, 220, 60];
+const CYAN: [u8; 3] = [0, 220, 255];
+
+/// The colour of an obstacle's reason.
+pub fn reason_colour(r: Option<Reason>) -> [u8; 3] {
+    match r {
+        None => GREEN,
+        Some(Reason::Tangled) => [235, 40, 40],
+        Some(Reason::OnWall) => [255, 150, 0],
+        Some(Reason::NotSettled) => [230, 40, 230],
+        Some(Reason::SimilarPoses) => [250, 230, 0],
+        Some(Reason::LocalisationFailed) => [60, 110, 255],
+        Some(Reason::NoMarkers) => [150, 150, 150],
+    }
+}
+
+/// The debug picture of `scene`, perceived in `img` through `view`. `renderer` (the cell
+/// camera's) and `mesh` draw the identified parts where they were found.
+pub fn perception_picture(
+    img: &Mono8Image,
+    scene: &Scene,
+    view: &TableView,
+    renderer: &Renderer,
+    mesh: &crate::geometry::TriMesh,
+    t_table_part: &[nalgebra::Isometry3<f64>],
+) -> RgbImage {
+    let (w, h) = (img.width(), img.height());
+    let mut canvas = Canvas::new(w, h, [0, 0, 0]);
+    for (p, &g) in canvas.image.pixels_mut().zip(img.pixels()) {
+        // darkened so the annotations stand out
+        let g = (u16::from(g) * 3 / 4) as u8;
+        *p = image::Rgb([g, g, g]);
+    }
+    let thick = i64::from(w.max(h) / 800).max(2);
+    let t_camera_table = view.t_table_camera.inverse();
+    for o in &scene.objects {
+        let colour = reason_colour(o.reason);
+        match &o.class {
+            ObjectClass::Identified {
+                stable_pose,
+                placement,
+                ..
+            } => {
+                let place = nalgebra::Isometry3::from_parts(
+                    nalgebra::Translation3::new(placement.x_m, placement.y_m, 0.0),
+                    nalgebra::UnitQuaternion::from_axis_angle(
+                        &nalgebra::Vector3::z_axis(),
+                        placement.yaw_rad,
+                    ),
+                );
+                if let Some(t) = t_table_part.get(*stable_pose)
+                    && let Some(m) = renderer.render_part(mesh, &(t_camera_table * place * t))
+                {
+                    draw_outline(&mut canvas, &m.hit, m.u0, m.v0, m.width, m.height, colour);
+                }
+                let origin = [placement.x_m, placement.y_m];
+                let (s, c) = placement.yaw_rad.sin_cos();
+                let tip = [origin[0] + 0.01 * c, origin[1] + 0.01 * s];
+                if let (Some(a), Some(b)) = (
+                    view.table_to_pixel([origin[0], origin[1], 0.0]),
+                    view.table_to_pixel([tip[0], tip[1], 0.0]),
+                ) {
+                    cross(&mut canvas, a, 4 * thick, thick, colour);
+                    canvas.line(a, b, thick, colour);
+                }
+                let x = i64::from(o.bbox_px[2]) + 4 * thick;
+                let y = i64::from(o.bbox_px[1]);
+                canvas.text(x, y, &format!("#{stable_pose}"), 2 * thick, colour);
+            }
+            ObjectClass::Obstacle {
+                outline_table_m, ..
+            } => {
+                let px: Vec<[f64; 2]> = outline_table_m
+                    .iter()
+                    .filter_map(|p| view.table_to_pixel([p[0], p[1], 0.0]))
+                    .collect();
+                for k in 0..px.len() {
+                    canvas.line(px[k], px[(k + 1) % px.len()], thick, colour);
+                }
+            }
+        }
+        for hole in &o.holes_px {
+            cross(&mut canvas, *hole, 2 * thick, 1, [255, 255, 255]);
+        }
+    }
+    if let Some(m) = &scene.markers {
+        for c in &m.centres_px {
+            cross(&mut canvas, *c, 8 * thick, thick, CYAN);
+        }
+    }
+    canvas.image
+}
+
+fn cross(canvas: &mut Canvas, c: [f64; 2], half: i64, thick: i64, colour: [u8; 3]) {
+    let h = half as f64;
+    canvas.line([c[0] - h, c[1]], [c[0] + h, c[1]], thick, colour);
+    canvas.line([c[0], c[1] - h], [c[0], c[1] + h], thick, colour);
+}
+
+/// Marks the set pixels of a window mask that have an unset 4-neighbour.
+fn draw_outline(
+    canvas: &mut Canvas,
+    set: &[bool],
+    u0: u32,
+    v0: u32,
+    w: u32,
+    h: u32,
+    colour: [u8; 3],
+) {
+    let (w, h) = (w as usize, h as usize);
+    let at = |i: i64, j: i64| {
+        i >= 0 && j >= 0 && (i as usize) < w && (j as usize) < h && set[j as usize * w + i as usize]
+    };
+    for j in 0..h as i64 {
+        for i in 0..w as i64 {
+            if at(i, j) && !(at(i - 1, j) && at(i + 1, j) && at(i, j - 1) && at(i, j + 1)) {
+                canvas.rect(i64::from(u0) + i, i64::from(v0) + j, 1, 1, colour);
+            }
+        }
+    }
+}

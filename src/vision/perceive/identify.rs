@@ -1,0 +1,508 @@
+//! Which stable pose a blob shows, and where (paper 6.1, "match silhouettes" and "localise").
+//!
+//! 1. **Filter.** The blob's centre and box, carried into the reference camera's image, select
+//!    the database entries of similar place and size ([`ReferenceDb::candidates`]).
+//! 2. **Coarse match.** The blob, resampled into the reference image, is compared with each
+//!    candidate by XOR after aligning centroids; each stable pose keeps its best entry.
+//! 3. **Localise.** For each pose still plausible, the place follows from the blob's moments
+//!    on the plane of the pose's outline: the yaw from the principal axis (or, for a compact
+//!    silhouette, from a search of the aligned XOR), the position from the centroid, both
+//!    relative to the reference entry nearest to the estimate (found again once).
+//! 4. **Verify.** The blob is laid exactly over that entry through the estimated place and
+//!    the XOR counted again: the deviation that remains is the sub-pixel floor for the right
+//!    pose, and the true difference for a wrong one. The through-holes must agree too (count,
+//!    place, area, roundness): upside-down poses of a flat part differ mostly there.
+//! 5. **Decide.** A pose is accepted below its maximum deviation with its holes agreeing.
+//!    Exactly one accepted pose identifies the part; two or more (or a second yaw of the same
+//!    pose) are similar-looking poses and the object is an obstacle, never a guess.
+
+use super::local_mask::{LocalMask, Moments};
+use super::placement::{Affine2, Placement, pixel_map};
+use super::plane_moments::{PlaneMoments, axis_difference_rad};
+use super::render_check::RenderCheck;
+use super::{PerceptionParams, Reason};
+use crate::vision::TableView;
+use crate::vision::reference::{BitMask, BlobSummary, ReferenceDb, ReferenceEntry, Silhouette};
+
+/// Extra pixels around boxes when resampling, so a shifted silhouette is not cut.
+const PAD_PX: usize = 3;
+/// Below this elongation the principal axis does not fix the yaw.
+const MIN_ELONGATION: f64 = 1.3;
+/// Yaw search of the aligned XOR for compact silhouettes: half range and step.
+const YAW_SEARCH_HALF_RAD: f64 = 0.035;
+const YAW_SEARCH_STEP_RAD: f64 = 0.0025;
+
+/// How well one stable pose explains a blob.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseScore {
+    pub pose: usize,
+    /// Best centroid-aligned XOR over the blob's area among the candidates of the pose.
+    pub coarse_deviation: f64,
+    /// The localised place.
+    pub placement: Placement,
+    /// XOR over the blob's area with the nearest entry laid over it.
+    pub entry_deviation: f64,
+    /// XOR over the blob's area with the part rendered at `placement` by the actual camera
+    /// (`entry_deviation` when it was not rendered).
+    pub deviation: f64,
+    /// Whether the part was rendered at `placement` (the close contenders are).
+    pub rendered: bool,
+    /// Whether the through-holes agree; `None` when the pose has none and none was seen.
+    pub holes_agree: bool,
+    pub accepted: bool,
+}
+
+/// What the matcher made of one blob.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BlobVerdict {
+    Identified {
+        pose: usize,
+        placement: Placement,
+        deviation: f64,
+    },
+    Rejected(Reason),
+}
+
+/// The two cameras the matcher relates: the one that took the image (as the markers fixed
+/// it) and the one the database was rendered with.
+pub(crate) struct Views {
+    pub actual: TableView,
+    pub reference: TableView,
+}
+
+/// Matches one blob (`mask` in the actual image) against the database.
+pub(crate) fn identify(
+    db: &ReferenceDb,
+    views: &Views,
+    params: &PerceptionParams,
+    check: &RenderCheck,
+    mask: &LocalMask,
+) -> (BlobVerdict, Vec<PoseScore>, Vec<[f64; 2]>) {
+    let Some(m) = mask.moments() else {
+        return (
+            BlobVerdict::Rejected(Reason::NotSettled),
+            Vec::new(),
+            Vec::new(),
+        );
+    };
+    // holes down to half the size that counts, so that one just at the limit still pairs
+    let obs_holes = mask.holes(params.min_hole_area_px / 2);
+    let holes_px: Vec<[f64; 2]> = obs_holes
+        .iter()
+        .filter(|h| h.area_px >= params.min_hole_area_px as f64)
+        .map(|h| h.centre_px)
+        .collect();
+    let Some(nominal) = to_reference_image(db, views, mask, &m) else {
+        return (
+            BlobVerdict::Rejected(Reason::LocalisationFailed),
+            Vec::new(),
+            holes_px,
+        );
+    };
+    let summary = BlobSummary {
+        centre_px: nominal.centre_px,
+        width_px: nominal.bbox.width,
+        height_px: nominal.bbox.height,
+    };
+    // best entry per pose by coarse deviation
+    let mut best: Vec<Option<(f64, usize)>> = vec![None; db.poses.len()];
+    for id in db.candidates(&summary) {
+        let e = &db.entries[id];
+        let dev = crate::vision::reference::deviation(&nominal, &e.silhouette);
+        let slot = &mut best[usize::from(e.pose)];
+        if slot.is_none_or(|(d, _)| dev < d) {
+            *slot = Some((dev, id));
+        }
+    }
+    let mut scores = Vec::new();
+    for (pose, b) in best.iter().enumerate() {
+        let Some((coarse, id)) = *b else { continue };
+        if coarse > params.coarse_deviation {
+            continue;
+        }
+        if let Some(s) = score_pose(db, views, mask, &m, pose, id, coarse) {
+            scores.push(s);
+        }
+    }
+    // the contenders are rendered where they were localised, and refined there
+    let best_entry = scores
+        .iter()
+        .filter(|s| s.holes_agree)
+        .map(|s| s.entry_deviation)
+        .fold(f64::INFINITY, f64::min);
+    let elongated = PlaneMoments::of(&m, &views.actual, mean_outline_height(db))
+        .is_some_and(|p| p.elongation() >= MIN_ELONGATION);
+    let yaw_fixed = |pose: usize| {
+        elongated && db.poses[pose].features.axis.elongation >= params.min_pose_elongation
+    };
+    for s in scores.iter_mut() {
+        if !(s.holes_agree && s.entry_deviation <= best_entry + params.render_margin) {
+            continue;
+        }
+        let h = db.poses[s.pose].features.outline_height_m;
+        let t = &db.poses[s.pose].t_table_part;
+        if let Some(r) = check.refine(t, s.placement, mask, &m, h, yaw_fixed(s.pose)) {
+            s.placement = r.placement;
+            s.deviation = r.deviation;
+            s.rendered = true;
+            s.holes_agree = holes_match(
+                params,
+                &obs_holes,
+                &views.actual,
+                &r.mask.holes(params.min_hole_area_px),
+                &views.actual,
+                |p| p,
+                h,
+                1.0,
+                params.min_hole_area_px,
+            );
+            s.accepted = s.holes_agree
+                && r.deviation <= params.max_deviation_of(s.pose)
+                && r.last_step.0 <= params.converged_m
+                && r.last_step.1 <= params.converged_rad;
+        }
+    }
+    // a compact silhouette does not fix its yaw: never report a part so
+    let verdict = match decide(&scores, params) {
+        BlobVerdict::Identified { pose, .. } if !yaw_fixed(pose) => {
+            BlobVerdict::Rejected(Reason::LocalisationFailed)
+        }
+        other => other,
+    };
+    (verdict, scores, holes_px)
+}
+
+/// The verdict from the pose scores.
+fn decide(scores: &[PoseScore], params: &PerceptionParams) -> BlobVerdict {
+    let best = scores
+        .iter()
+        .filter(|s| s.accepted && s.rendered)
+        .min_by(|a, b| a.deviation.total_cmp(&b.deviation));
+    let Some(best) = best else {
+        return BlobVerdict::Rejected(Reason::NotSettled);
+    };
+    // another pose nearly as good, accepted or not, makes the call unsafe
+    let close = scores.iter().any(|s| {
+        s.pose != best.pose
+            && s.holes_agree
+            && s.deviation < best.deviation + params.ambiguity_margin
+    });
+    if close {
+        BlobVerdict::Rejected(Reason::SimilarPoses)
+    } else {
+        BlobVerdict::Identified {
+            pose: best.pose,
+            placement: best.placement,
+            deviation: best.deviation,
+        }
+    }
+}
+
+/// The blob resampled into the reference camera's image, as a silhouette there.
+fn to_reference_image(
+    db: &ReferenceDb,
+    views: &Views,
+    mask: &LocalMask,
+    m: &Moments,
+) -> Option<Silhouette> {
+    let h = mean_outline_height(db);
+    let same = Placement {
+        x_m: 0.0,
+        y_m: 0.0,
+        yaw_rad: 0.0,
+    };
+    // reference pixel -> actual pixel; where the blob's centre lands in the reference image
+    let t = views.actual.pixel_to_table(m.centre_px, h)?;
+    let c_ref = views.reference.table_to_pixel([t[0], t[1], h])?;
+    let half = (mask.width.max(mask.height) as f64) / 2.0;
+    let map = pixel_map(
+        &views.reference,
+        &same,
+        &views.actual,
+        &same,
+        h,
+        c_ref,
+        half,
+    )?;
+    // the blob's own box, moved as its centre moves, with room for the map's small turn
+    let pad = PAD_PX + (half * 0.05).ceil() as usize;
+    let (w, hgt) = (mask.width + 2 * pad, mask.height + 2 * pad);
+    let u0 = (mask.u0 as f64 + c_ref[0] - m.centre_px[0]).floor() - pad as f64;
+    let v0 = (mask.v0 as f64 + c_ref[1] - m.centre_px[1]).floor() - pad as f64;
+    if u0 < 0.0 || v0 < 0.0 {
+        return None;
+    }
+    let full = BitMask::from_fn(w as u32, hgt as u32, |i, j| {
+        let p = map.apply([u0 + f64::from(i) + 0.5, v0 + f64::from(j) + 0.5]);
+        mask.get(p[0].floor() as i64, p[1].floor() as i64)
+    });
+    silhouette_of(&full, u0 as u32, v0 as u32)
+}
+
+/// Crops a mask placed at `(u0, v0)` to its set pixels.
+fn silhouette_of(full: &BitMask, u0: u32, v0: u32) -> Option<Silhouette> {
+    let (mut lo, mut hi) = ([u32::MAX; 2], [0u32; 2]);
+    let (mut n, mut su, mut sv) = (0u32, 0.0, 0.0);
+    for j in 0..full.height() {
+        for i in 0..full.width() {
+            if full.get(i64::from(i), i64::from(j)) {
+                lo = [lo[0].min(i), lo[1].min(j)];
+                hi = [hi[0].max(i), hi[1].max(j)];
+                n += 1;
+                su += f64::from(i);
+                sv += f64::from(j);
+            }
+        }
+    }
+    if n == 0 {
+        return None;
+    }
+    let (w, h) = (hi[0] - lo[0] + 1, hi[1] - lo[1] + 1);
+    let mask = BitMask::from_fn(w, h, |i, j| {
+        full.get(i64::from(i + lo[0]), i64::from(j + lo[1]))
+    });
+    Some(Silhouette {
+        bbox: crate::vision::reference::PixelBox {
+            u0: u0 + lo[0],
+            v0: v0 + lo[1],
+            width: w,
+            height: h,
+        },
+        centre_px: [
+            f64::from(u0) + su / f64::from(n) + 0.5,
+            f64::from(v0) + sv / f64::from(n) + 0.5,
+        ],
+        area_px: n,
+        mask,
+        touches_border: false,
+    })
+}
+
+fn mean_outline_height(db: &ReferenceDb) -> f64 {
+    let n = db.poses.len().max(1) as f64;
+    db.poses
+        .iter()
+        .map(|p| p.features.outline_height_m)
+        .sum::<f64>()
+        / n
+}
+
+fn placement_of(e: &ReferenceEntry) -> Placement {
+    Placement {
+        x_m: e.x_m,
+        y_m: e.y_m,
+        yaw_rad: e.yaw_rad,
+    }
+}
+
+/// Localises and verifies one pose, starting from entry `id`.
+fn score_pose(
+    db: &ReferenceDb,
+    views: &Views,
+    mask: &LocalMask,
+    m: &Moments,
+    pose: usize,
+    id: usize,
+    coarse: f64,
+) -> Option<PoseScore> {
+    let h = db.poses[pose].features.outline_height_m;
+    let obs = PlaneMoments::of(m, &views.actual, h)?;
+    let mut entry = &db.entries[id];
+    for _ in 0..2 {
+        let e_mask = LocalMask::from_silhouette(&entry.silhouette, 0);
+        let e_m = PlaneMoments::of(&e_mask.moments()?, &views.reference, h)?;
+        let placement = localise(&obs, &e_m, &placement_of(entry));
+        let (ix, iy, iyaw) = db
+            .grid
+            .nearest(placement.x_m, placement.y_m, placement.yaw_rad);
+        match db.entry(pose, ix, iy, iyaw) {
+            Some(e) if e.silhouette.area_px > 0 => entry = e,
+            _ => return None,
+        }
+    }
+    let e_mask = LocalMask::from_silhouette(&entry.silhouette, PAD_PX);
+    let e_m = PlaneMoments::of(&e_mask.moments()?, &views.reference, h)?;
+    let mut placement = localise(&obs, &e_m, &placement_of(entry));
+    let elongated = obs.elongation() >= MIN_ELONGATION;
+    let mut deviation = aligned_deviation(views, entry, &e_mask, &placement, h, mask, m)?;
+    if !elongated {
+        (placement, deviation) =
+            yaw_search(views, entry, &e_mask, &obs, &e_m, placement, h, mask, m);
+    }
+    // the holes are compared on the rendered silhouette: an entry is seen from up to half a
+    // grid step away, which changes what a tilted part's hole shows
+    let holes_agree = true;
+    Some(PoseScore {
+        pose,
+        coarse_deviation: coarse,
+        placement,
+        entry_deviation: deviation,
+        deviation,
+        rendered: false,
+        holes_agree,
+        accepted: false,
+    })
+}
+
+/// The place of the observed part from its moments and those of an entry at `at`.
+fn localise(obs: &PlaneMoments, entry: &PlaneMoments, at: &Placement) -> Placement {
+    let yaw = at.yaw_rad + axis_difference_rad(obs.axis_angle_rad(), entry.axis_angle_rad());
+    place_by_centroid(obs, entry, at, yaw)
+}
+
+/// The position that puts the entry's centroid (carried with the part) onto the observed one.
+fn place_by_centroid(
+    obs: &PlaneMoments,
+    entry: &PlaneMoments,
+    at: &Placement,
+    yaw: f64,
+) -> Placement {
+    let turned = Placement {
+        x_m: at.x_m,
+        y_m: at.y_m,
+        yaw_rad: yaw,
+    };
+    let c = at.carry(&turned, entry.centre_m);
+    Placement {
+        x_m: at.x_m + obs.centre_m[0] - c[0],
+        y_m: at.y_m + obs.centre_m[1] - c[1],
+        yaw_rad: yaw,
+    }
+}
+
+/// The XOR of the entry with the observed blob laid over it through `placement`, over the
+/// observed area. Observed pixels that fall outside the entry's padded box count as
+/// differences: their number is the observed area less the box's samples that hit the blob
+/// (the map is near-rigid, so each observed pixel is sampled about once).
+fn aligned_deviation(
+    views: &Views,
+    entry: &ReferenceEntry,
+    e_mask: &LocalMask,
+    placement: &Placement,
+    h: f64,
+    mask: &LocalMask,
+    m: &Moments,
+) -> Option<f64> {
+    let map = entry_to_image(views, entry, placement, h)?;
+    let (mut xor, mut hits) = (0u64, 0u64);
+    for j in 0..e_mask.height {
+        for i in 0..e_mask.width {
+            let (u, v) = (e_mask.u0 + i as i64, e_mask.v0 + j as i64);
+            let p = map.apply([u as f64 + 0.5, v as f64 + 0.5]);
+            let seen = mask.get(p[0].floor() as i64, p[1].floor() as i64);
+            hits += u64::from(seen);
+            xor += u64::from(seen != e_mask.set[j * e_mask.width + i]);
+        }
+    }
+    let det = (map.a[0][0] * map.a[1][1] - map.a[0][1] * map.a[1][0]).abs();
+    let outside = (m.area_px - hits as f64 * det).max(0.0);
+    Some((xor as f64 + outside) / m.area_px)
+}
+
+/// The map from reference-image pixels of `entry` to pixels of the actual image showing the
+/// part at `placement`.
+fn entry_to_image(
+    views: &Views,
+    entry: &ReferenceEntry,
+    placement: &Placement,
+    h: f64,
+) -> Option<Affine2> {
+    let s = &entry.silhouette;
+    let half = f64::from(s.bbox.width.max(s.bbox.height)) / 2.0;
+    pixel_map(
+        &views.reference,
+        &placement_of(entry),
+        &views.actual,
+        placement,
+        h,
+        s.centre_px,
+        half,
+    )
+}
+
+/// For a compact silhouette: the yaw that minimises the aligned XOR near the estimate (the
+/// centroid re-applied at each yaw), refined by a parabola through the best three.
+#[allow(clippy::too_many_arguments)]
+fn yaw_search(
+    views: &Views,
+    entry: &ReferenceEntry,
+    e_mask: &LocalMask,
+    obs: &PlaneMoments,
+    e_m: &PlaneMoments,
+    start: Placement,
+    h: f64,
+    mask: &LocalMask,
+    m: &Moments,
+) -> (Placement, f64) {
+    let at = placement_of(entry);
+    let n = (YAW_SEARCH_HALF_RAD / YAW_SEARCH_STEP_RAD).round() as i64;
+    let eval = |yaw: f64| {
+        let p = place_by_centroid(obs, e_m, &at, yaw);
+        let d = aligned_deviation(views, entry, e_mask, &p, h, mask, m).unwrap_or(f64::INFINITY);
+        (p, d)
+    };
+    let samples: Vec<(f64, Placement, f64)> = (-n..=n)
+        .map(|k| {
+            let yaw = start.yaw_rad + k as f64 * YAW_SEARCH_STEP_RAD;
+            let (p, d) = eval(yaw);
+            (yaw, p, d)
+        })
+        .collect();
+    let Some(k) = (0..samples.len()).min_by(|&a, &b| samples[a].2.total_cmp(&samples[b].2)) else {
+        return (start, f64::INFINITY);
+    };
+    if k == 0 || k + 1 == samples.len() {
+        return (samples[k].1, samples[k].2);
+    }
+    let (a, b, c) = (samples[k - 1].2, samples[k].2, samples[k + 1].2);
+    let denom = a - 2.0 * b + c;
+    let shift = if denom > 0.0 {
+        0.5 * (a - c) / denom
+    } else {
+        0.0
+    };
+    let (p, d) = eval(samples[k].0 + shift.clamp(-0.5, 0.5) * YAW_SEARCH_STEP_RAD);
+    if d <= b { (p, d) } else { (samples[k].1, b) }
+}
+
+/// Whether the observed through-holes (`obs`, pixels of `obs_view`) are those of a reference
+/// (`reference`, pixels of `ref_view`), a reference point `p` (table frame) lying at
+/// `carry(p)` in the observed scene; tolerances scaled by `slack`.
+#[allow(clippy::too_many_arguments)]
+fn holes_match(
+    params: &PerceptionParams,
+    obs: &[Moments],
+    obs_view: &TableView,
+    reference: &[Moments],
+    ref_view: &TableView,
+    carry: impl Fn([f64; 2]) -> [f64; 2],
+    h: f64,
+    slack: f64,
+    min_area_px: usize,
+) -> bool {
+    let mut used = vec![false; obs.len()];
+    for rh in reference {
+        let Some(rp) = PlaneMoments::of(rh, ref_view, h) else {
+            return false;
+        };
+        let want = carry(rp.centre_m);
+        let found = obs.iter().enumerate().find_map(|(k, oh)| {
+            let op = PlaneMoments::of(oh, obs_view, h)?;
+            let d =
+                ((op.centre_m[0] - want[0]).powi(2) + (op.centre_m[1] - want[1]).powi(2)).sqrt();
+            (!used[k] && d <= slack * params.hole_position_tolerance_m).then_some((k, op))
+        });
+        let Some((k, op)) = found else { return false };
+        used[k] = true;
+        let area_ok = (op.area_m2 / rp.area_m2 - 1.0).abs() <= slack * params.hole_area_tolerance;
+        let round_ok =
+            (op.roundness() - rp.roundness()).abs() <= slack * params.hole_roundness_tolerance;
+        if !(area_ok && round_ok) {
+            return false;
+        }
+    }
+    // an unexplained hole of full size is a difference
+    obs.iter()
+        .zip(&used)
+        .all(|(o, u)| *u || o.area_px < min_area_px as f64)
+}

@@ -1,0 +1,249 @@
+//! One blob's pixels in a small raster of its own (its box plus a border of unset pixels),
+//! with the measurements the matcher and the localiser need: area moments and through-holes.
+//! Observed blobs (from the segmentation's runs) and reference silhouettes (from their bit
+//! masks) go through the same code, so both are measured alike.
+
+use crate::vision::reference::Silhouette;
+use crate::vision::segment::Run;
+
+/// A binary raster whose pixel `(i, j)` is image pixel `(u0 + i, v0 + j)`.
+#[derive(Debug, Clone)]
+pub(crate) struct LocalMask {
+    pub u0: i64,
+    pub v0: i64,
+    pub width: usize,
+    pub height: usize,
+    pub set: Vec<bool>,
+}
+
+/// Zeroth, first and second moments of a set of pixels (image coordinates, pixel `(u, v)`
+/// centred at `(u + 0.5, v + 0.5)`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Moments {
+    pub area_px: f64,
+    pub centre_px: [f64; 2],
+    /// Central second moments over the area, `[uu, uv, vv]`, each pixel counted as a unit
+    /// square (its own 1/12 added), so a straight edge's moments do not depend on the phase.
+    pub cov_px2: [f64; 3],
+}
+
+impl Moments {
+    fn of(points: impl Iterator<Item = (f64, f64)>) -> Option<Moments> {
+        let (mut n, mut su, mut sv, mut suu, mut suv, mut svv) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for (u, v) in points {
+            n += 1.0;
+            su += u;
+            sv += v;
+            suu += u * u;
+            suv += u * v;
+            svv += v * v;
+        }
+        (n > 0.0).then(|| {
+            let (cu, cv) = (su / n, sv / n);
+            Moments {
+                area_px: n,
+                centre_px: [cu, cv],
+                cov_px2: [
+                    suu / n - cu * cu + 1.0 / 12.0,
+                    suv / n - cu * cv,
+                    svv / n - cv * cv + 1.0 / 12.0,
+                ],
+            }
+        })
+    }
+}
+
+/// Unset pixels that are not reachable from the border: a hole's id, or none.
+const OUTSIDE: u32 = u32::MAX;
+
+impl LocalMask {
+    /// The runs of one blob (all with the same label) inside `box_px` = `[u_min, v_min,
+    /// u_max, v_max]` (inclusive), with `pad` unset pixels around.
+    pub fn from_runs<'a>(
+        runs: impl Iterator<Item = &'a Run>,
+        box_px: [u32; 4],
+        pad: usize,
+    ) -> Self {
+        let p = pad as i64;
+        let (u0, v0) = (i64::from(box_px[0]) - p, i64::from(box_px[1]) - p);
+        let width = (box_px[2] - box_px[0]) as usize + 1 + 2 * pad;
+        let height = (box_px[3] - box_px[1]) as usize + 1 + 2 * pad;
+        let mut set = vec![false; width * height];
+        for r in runs {
+            let j = i64::from(r.v) - v0;
+            let (a, b) = (i64::from(r.u0) - u0, i64::from(r.u1) - u0);
+            if j < 0 || j >= height as i64 || a < 0 || b > width as i64 || a >= b {
+                continue;
+            }
+            let o = j as usize * width;
+            set[o + a as usize..o + b as usize].fill(true);
+        }
+        LocalMask {
+            u0,
+            v0,
+            width,
+            height,
+            set,
+        }
+    }
+
+    /// A reference silhouette, with `pad` unset pixels around.
+    pub fn from_silhouette(s: &Silhouette, pad: usize) -> Self {
+        let p = pad as i64;
+        let width = s.bbox.width as usize + 2 * pad;
+        let height = s.bbox.height as usize + 2 * pad;
+        let mut set = vec![false; width * height];
+        for j in 0..s.bbox.height as usize {
+            for i in 0..s.bbox.width as usize {
+                set[(j + pad) * width + i + pad] = s.mask.get(i as i64, j as i64);
+            }
+        }
+        LocalMask {
+            u0: i64::from(s.bbox.u0) - p,
+            v0: i64::from(s.bbox.v0) - p,
+            width,
+            height,
+            set,
+        }
+    }
+
+    /// Whether image pixel `(u, v)` is set (false outside the raster).
+    #[inline]
+    pub fn get(&self, u: i64, v: i64) -> bool {
+        let (i, j) = (u - self.u0, v - self.v0);
+        i >= 0
+            && j >= 0
+            && (i as usize) < self.width
+            && (j as usize) < self.height
+            && self.set[j as usize * self.width + i as usize]
+    }
+
+    /// Moments of the set pixels; `None` when there are none.
+    pub fn moments(&self) -> Option<Moments> {
+        let (u0, v0, w) = (self.u0 as f64 + 0.5, self.v0 as f64 + 0.5, self.width);
+        Moments::of(
+            self.set
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| **s)
+                .map(|(k, _)| ((k % w) as f64 + u0, (k / w) as f64 + v0)),
+        )
+    }
+
+    /// The through-holes: 4-connected sets of unset pixels that do not reach the raster's
+    /// border (the blob is 8-connected, so its background is 4-connected), of at least
+    /// `min_area_px` pixels, largest first.
+    pub fn holes(&self, min_area_px: usize) -> Vec<Moments> {
+        let (w, h) = (self.width, self.height);
+        let mut id = vec![0u32; w * h];
+        let mut stack = Vec::new();
+        // the outside: every unset pixel reachable from the border
+        for k in 0..w * h {
+            let (i, j) = (k % w, k / w);
+            if (i == 0 || j == 0 || i + 1 == w || j + 1 == h) && !self.set[k] && id[k] == 0 {
+                self.flood(k, OUTSIDE, &mut id, &mut stack);
+            }
+        }
+        let mut holes = Vec::new();
+        let mut next = 1;
+        for k in 0..w * h {
+            if !self.set[k] && id[k] == 0 {
+                let n = self.flood(k, next, &mut id, &mut stack);
+                if n >= min_area_px {
+                    holes.push(next);
+                }
+                next += 1;
+            }
+        }
+        let (u0, v0) = (self.u0 as f64 + 0.5, self.v0 as f64 + 0.5);
+        let mut out: Vec<Moments> = holes
+            .into_iter()
+            .filter_map(|hole| {
+                Moments::of(
+                    id.iter()
+                        .enumerate()
+                        .filter(|(_, x)| **x == hole)
+                        .map(|(k, _)| ((k % w) as f64 + u0, (k / w) as f64 + v0)),
+                )
+            })
+            .collect();
+        out.sort_by(|a, b| b.area_px.total_cmp(&a.area_px));
+        out
+    }
+
+    /// Gives `value` to the 4-connected unset pixels around `start`; returns how many.
+    fn flood(&self, start: usize, value: u32, id: &mut [u32], stack: &mut Vec<usize>) -> usize {
+        let (w, h) = (self.width, self.height);
+        id[start] = value;
+        stack.clear();
+        stack.push(start);
+        let mut n = 0;
+        while let Some(k) = stack.pop() {
+            n += 1;
+            let (i, j) = (k % w, k / w);
+            let near = [
+                (i > 0).then(|| k - 1),
+                (i + 1 < w).then(|| k + 1),
+                (j > 0).then(|| k - w),
+                (j + 1 < h).then(|| k + w),
+            ];
+            for q in near.into_iter().flatten() {
+                if !self.set[q] && id[q] == 0 {
+                    id[q] = value;
+                    stack.push(q);
+                }
+            }
+        }
+        n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ring (disc with a round hole) of radii `r1 > r0` centred at `c`.
+    fn ring(c: [f64; 2], r0: f64, r1: f64) -> LocalMask {
+        let runs: Vec<Run> = (0..60u32)
+            .flat_map(|v| {
+                (0..60u32).filter_map(move |u| {
+                    let d = ((f64::from(u) + 0.5 - c[0]).powi(2)
+                        + (f64::from(v) + 0.5 - c[1]).powi(2))
+                    .sqrt();
+                    (d >= r0 && d <= r1).then_some(Run {
+                        v,
+                        u0: u,
+                        u1: u + 1,
+                        label: 1,
+                    })
+                })
+            })
+            .collect();
+        LocalMask::from_runs(runs.iter(), [0, 0, 59, 59], 1)
+    }
+
+    #[test]
+    fn a_ring_has_one_round_hole_at_its_centre() {
+        let m = ring([30.3, 29.8], 8.0, 20.0);
+        let holes = m.holes(4);
+        assert_eq!(holes.len(), 1);
+        let h = holes[0];
+        assert!((h.centre_px[0] - 30.3).abs() < 0.05 && (h.centre_px[1] - 29.8).abs() < 0.05);
+        // area of a digital disc of radius 8: pi r^2 within a perimeter's worth
+        assert!(
+            (h.area_px - std::f64::consts::PI * 64.0).abs()
+                < 2.0 * std::f64::consts::PI * 8.0 * 0.3
+        );
+        // a disc's second moment is r^2 / 4 along every axis
+        assert!((h.cov_px2[0] - 16.0).abs() < 0.6 && (h.cov_px2[2] - 16.0).abs() < 0.6);
+        let all = m.moments().unwrap();
+        assert!((all.centre_px[0] - 30.3).abs() < 0.02 && (all.centre_px[1] - 29.8).abs() < 0.02);
+    }
+
+    #[test]
+    fn small_holes_and_the_outside_are_not_holes() {
+        let m = ring([30.0, 30.0], 1.2, 20.0);
+        assert!(m.holes(8).is_empty());
+        assert_eq!(ring([30.0, 30.0], 0.0, 20.0).holes(1).len(), 0);
+    }
+}

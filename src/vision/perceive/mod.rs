@@ -1,0 +1,228 @@
+//! Perception (paper 6.1): from a backlit camera image to the objects on the light table,
+//! each identified (stable pose and `T_base_part` in the robot base frame) or an obstacle with
+//! the reason it was not identified.
+//!
+//! 1. Threshold against the backlight and label the dark pixels ([`crate::vision::segment`]).
+//! 2. Find the four markers and fix the camera's pose relative to the table from them
+//!    ([`crate::vision::markers`]): perception never relies on hand-eye calibration.
+//! 3. Cut the blobs to the table's inner area (walls and parts leaning on them part ways).
+//! 4. Sort the objects: too large for one part (tangled), cut by a wall or within the wall
+//!    margin (on the wall), or a candidate part.
+//! 5. Match each candidate against the reference database and localise it
+//!    ([`identify`]), accepting a stable pose only when exactly one explains the blob.
+//!
+//! Everything is a plain function of the image and the bundle's database: no I/O, no clock.
+
+mod identify;
+mod local_mask;
+mod objects;
+mod placement;
+mod plane_moments;
+mod render_check;
+mod scene;
+
+pub use identify::{BlobVerdict, PoseScore};
+pub use placement::Placement;
+pub use scene::{ObjectClass, Reason, Scene, SceneMarkers, SceneObject};
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+use crate::geometry::TriMesh;
+use crate::vision::TableView;
+use crate::vision::reference::ReferenceDb;
+use crate::vision::render::Renderer;
+use crate::vision::segment::{Mono8Image, Segmentation};
+use identify::Views;
+use local_mask::LocalMask;
+
+/// The tunable limits of perception. The defaults are set from the simulated evaluation
+/// (`examples/vision_eval.rs`, see the README): the correct pose's deviation after
+/// localisation sits at the sub-pixel floor, well below these.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PerceptionParams {
+    /// Largest XOR deviation (over the blob's area) of the localised silhouette for a pose
+    /// to be accepted, per stable pose; poses beyond the list use the last value.
+    pub max_deviation: Vec<f64>,
+    /// Poses whose best centroid-aligned candidate deviates more are not localised at all.
+    pub coarse_deviation: f64,
+    /// A second pose within this deviation of the accepted one (holes agreeing) makes the
+    /// object "similar-looking poses".
+    pub ambiguity_margin: f64,
+    /// Poses whose entry-aligned deviation is within this of the best pose's are rendered
+    /// and refined (the others cannot win).
+    pub render_margin: f64,
+    /// The refinement must have converged to these last steps (metres, radians).
+    pub converged_m: f64,
+    pub converged_rad: f64,
+    /// Stable poses whose silhouette from above is less elongated than this (sqrt of the
+    /// second-moment ratio) do not fix their yaw well enough: their parts are reported as
+    /// "localisation failed", never with a guessed yaw.
+    pub min_pose_elongation: f64,
+    /// Holes smaller than this (pixels) are ignored (noise, anti-aliasing).
+    pub min_hole_area_px: usize,
+    /// A hole must lie this close to where the pose puts it.
+    pub hole_position_tolerance_m: f64,
+    /// Relative difference of a hole's area from the reference.
+    pub hole_area_tolerance: f64,
+    /// Absolute difference of a hole's roundness (minor / major axis) from the reference.
+    pub hole_roundness_tolerance: f64,
+    /// Blobs smaller than this are dust, not objects (table-plane area).
+    pub min_object_area_m2: f64,
+    /// A blob larger than this factor times the largest single-part silhouette is tangled.
+    pub tangled_area_factor: f64,
+    /// Height to which obstacles are extruded.
+    pub obstacle_height_m: f64,
+    /// Objects whose centre lies closer than this to a wall are "on the wall" (the reference
+    /// database has no entries there).
+    pub wall_margin_m: f64,
+}
+
+impl Default for PerceptionParams {
+    fn default() -> Self {
+        PerceptionParams {
+            max_deviation: vec![0.08],
+            coarse_deviation: 0.45,
+            ambiguity_margin: 0.02,
+            render_margin: 0.05,
+            converged_m: 1e-4,
+            converged_rad: 3e-3,
+            min_pose_elongation: 1.6,
+            min_hole_area_px: 12,
+            hole_position_tolerance_m: 0.0015,
+            hole_area_tolerance: 0.08,
+            hole_roundness_tolerance: 0.04,
+            min_object_area_m2: 2e-6,
+            tangled_area_factor: 1.25,
+            obstacle_height_m: 0.03,
+            wall_margin_m: 0.02,
+        }
+    }
+}
+
+impl PerceptionParams {
+    /// The maximum deviation of stable pose `pose`.
+    pub fn max_deviation_of(&self, pose: usize) -> f64 {
+        self.max_deviation
+            .get(pose)
+            .or(self.max_deviation.last())
+            .copied()
+            .unwrap_or(0.0)
+    }
+}
+
+/// What perception needs from the cell and its bundle.
+#[derive(Debug, Clone, Copy)]
+pub struct PerceptionModel<'a> {
+    pub db: &'a ReferenceDb,
+    /// A renderer of the cell's camera (its intrinsics: the pose comes from the markers).
+    pub renderer: &'a Renderer,
+    pub mesh: &'a TriMesh,
+    pub params: &'a PerceptionParams,
+    /// The light table's inner size, metres.
+    pub inner_size_m: [f64; 2],
+    pub t_base_table: Isometry3<f64>,
+}
+
+/// Perceives the objects of a segmented image seen through `view` (the marker-fixed camera
+/// pose), leaving out the blobs `marker_labels`.
+pub fn perceive_objects(
+    img: &Mono8Image,
+    seg: &Segmentation,
+    model: &PerceptionModel,
+    view: &TableView,
+    marker_labels: &[u32],
+) -> Vec<SceneObject> {
+    let db = model.db;
+    let params = model.params;
+    let views = Views {
+        actual: *view,
+        reference: TableView {
+            camera: (&db.camera).into(),
+            t_table_camera: db.t_base_table.inverse() * db.t_base_camera,
+        },
+    };
+    let check = render_check::RenderCheck {
+        renderer: model.renderer,
+        mesh: model.mesh,
+        view: *view,
+    };
+    let largest_part_m2 = db
+        .poses
+        .iter()
+        .map(|p| p.features.area_m2)
+        .fold(0.0, f64::max);
+    let _ = img;
+    let mut out = Vec::new();
+    for blob in objects::table_blobs(seg, view, model.inner_size_m, marker_labels) {
+        let mask = LocalMask::from_runs(blob.runs.iter(), blob.bbox, 1);
+        let Some(m) = mask.moments() else { continue };
+        let area_m2 = plane_moments::PlaneMoments::of(&m, view, 0.0).map_or(0.0, |p| p.area_m2);
+        if area_m2 < params.min_object_area_m2 {
+            continue;
+        }
+        let centre = view.pixel_to_table(m.centre_px, 0.0);
+        let near_wall = centre.is_none_or(|c| {
+            c[0].abs() > 0.5 * model.inner_size_m[0] - params.wall_margin_m
+                || c[1].abs() > 0.5 * model.inner_size_m[1] - params.wall_margin_m
+        });
+        let (verdict, scores, holes_px) = if blob.cut || near_wall {
+            (
+                BlobVerdict::Rejected(Reason::OnWall),
+                Vec::new(),
+                Vec::new(),
+            )
+        } else if area_m2 > params.tangled_area_factor * largest_part_m2 {
+            (
+                BlobVerdict::Rejected(Reason::Tangled),
+                Vec::new(),
+                Vec::new(),
+            )
+        } else {
+            identify::identify(db, &views, params, &check, &mask)
+        };
+        let (class, reason) = match verdict {
+            BlobVerdict::Identified {
+                pose,
+                placement,
+                deviation,
+            } => {
+                let place = Isometry3::from_parts(
+                    Translation3::new(placement.x_m, placement.y_m, 0.0),
+                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), placement.yaw_rad),
+                );
+                let t_base_part = model.t_base_table * place * db.poses[pose].t_table_part;
+                (
+                    ObjectClass::Identified {
+                        stable_pose: pose,
+                        placement,
+                        t_base_part,
+                        deviation,
+                    },
+                    None,
+                )
+            }
+            BlobVerdict::Rejected(reason) => (
+                ObjectClass::Obstacle {
+                    outline_table_m: objects::obstacle_outline(
+                        &blob,
+                        view,
+                        params.obstacle_height_m,
+                    ),
+                    height_m: params.obstacle_height_m,
+                },
+                Some(reason),
+            ),
+        };
+        out.push(SceneObject {
+            id: out.len(),
+            area_px: blob.area_px,
+            centroid_px: m.centre_px,
+            bbox_px: blob.bbox,
+            class,
+            reason,
+            scores,
+            holes_px,
+        });
+    }
+    out
+}

@@ -1,0 +1,217 @@
+//! The objects on the table: the dark blobs, cut to the table's inner area.
+//!
+//! The walls and whatever lies outside the table are dark too, and form one large blob along
+//! the image border; a part leaning on a wall joins it. So the runs of every blob are clipped
+//! to the inner area as the camera sees it (the floor rectangle shrunk by a millimetre,
+//! through the marker-fixed camera pose) and labelled again: a part touching a wall becomes an
+//! object of its own, marked as cut. Markers are left out. A ray that meets a wall's inner face
+//! meets the floor plane beyond the wall, so no wall pixel survives the clip.
+
+use nalgebra::Vector2;
+
+use crate::geometry::hull2d::convex_hull_2d;
+use crate::vision::TableView;
+use crate::vision::segment::{Run, Segmentation};
+
+/// The floor rectangle is shrunk by this before clipping, metres.
+const CLIP_INSET_M: f64 = 0.001;
+/// Points per side of the floor rectangle when projecting it.
+const SIDE_SAMPLES: usize = 64;
+
+/// One object: its runs (image pixels) and whether clipping cut it.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct TableBlob {
+    pub runs: Vec<Run>,
+    pub area_px: u64,
+    /// `[u_min, v_min, u_max, v_max]`, inclusive.
+    pub bbox: [u32; 4],
+    /// It reached the edge of the inner area (a wall) or the image border.
+    pub cut: bool,
+}
+
+/// The blobs of `seg` except `skip_labels`, clipped to the inner area of a table of
+/// `inner_size_m` seen through `view`.
+pub(crate) fn table_blobs(
+    seg: &Segmentation,
+    view: &TableView,
+    inner_size_m: [f64; 2],
+    skip_labels: &[u32],
+) -> Vec<TableBlob> {
+    let rows = row_spans(view, inner_size_m, seg.width, seg.height);
+    let mut clipped: Vec<(Run, bool)> = Vec::new();
+    for r in &seg.runs {
+        if skip_labels.contains(&r.label) {
+            continue;
+        }
+        let Some(&Some((lo, hi))) = rows.get(r.v as usize) else {
+            continue;
+        };
+        let (u0, u1) = (r.u0.max(lo), r.u1.min(hi));
+        if u0 < u1 {
+            let edge = u0 == 0 || u1 == seg.width || r.v == 0 || r.v + 1 == seg.height;
+            let cut = u0 != r.u0 || u1 != r.u1 || edge;
+            clipped.push((Run { u0, u1, ..*r }, cut));
+        }
+    }
+    label_runs(&clipped, seg.height)
+}
+
+/// For every image row, the columns `[lo, hi)` whose pixel centres see the inner floor.
+fn row_spans(view: &TableView, inner_size_m: [f64; 2], w: u32, h: u32) -> Vec<Option<(u32, u32)>> {
+    let (hx, hy) = (
+        0.5 * inner_size_m[0] - CLIP_INSET_M,
+        0.5 * inner_size_m[1] - CLIP_INSET_M,
+    );
+    let corners = [[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]];
+    let mut poly: Vec<[f64; 2]> = Vec::with_capacity(4 * SIDE_SAMPLES);
+    for k in 0..4 {
+        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+        for s in 0..SIDE_SAMPLES {
+            let t = s as f64 / SIDE_SAMPLES as f64;
+            let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), 0.0];
+            match view.table_to_pixel(p) {
+                Some(px) if px[0].is_finite() && px[1].is_finite() => poly.push(px),
+                _ => return vec![None; h as usize],
+            }
+        }
+    }
+    (0..h)
+        .map(|v| {
+            let y = f64::from(v) + 0.5;
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for k in 0..poly.len() {
+                let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+                if (a[1] <= y) != (b[1] <= y) {
+                    let x = a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+                    lo = lo.min(x);
+                    hi = hi.max(x);
+                }
+            }
+            // columns whose centre u + 0.5 lies in [lo, hi]
+            (lo <= hi).then(|| {
+                let a = (lo - 0.5).ceil().clamp(0.0, f64::from(w)) as u32;
+                let b = ((hi - 0.5).floor() + 1.0).clamp(0.0, f64::from(w)) as u32;
+                (a, b)
+            })
+        })
+        .collect()
+}
+
+/// 8-connected components of runs given in raster order.
+fn label_runs(runs: &[(Run, bool)], height: u32) -> Vec<TableBlob> {
+    let n = runs.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    // row starts
+    let mut start = vec![n; height as usize + 1];
+    for (i, (r, _)) in runs.iter().enumerate().rev() {
+        start[r.v as usize] = i;
+    }
+    for v in (0..height as usize).rev() {
+        if start[v] == n {
+            start[v] = start[v + 1];
+        }
+    }
+    for v in 1..height as usize {
+        let (above, here, end) = (start[v - 1]..start[v], start[v], start[v + 1]);
+        let mut j = above.start;
+        for i in here..end {
+            let r = runs[i].0;
+            while j < above.end && runs[j].0.u1 < r.u0 {
+                j += 1;
+            }
+            let mut k = j;
+            while k < above.end && runs[k].0.u0 <= r.u1 {
+                let (a, b) = (find(&mut parent, i), find(&mut parent, k));
+                if a != b {
+                    parent[a.max(b)] = a.min(b);
+                }
+                k += 1;
+            }
+        }
+    }
+    let mut index = vec![usize::MAX; n];
+    let mut out: Vec<TableBlob> = Vec::new();
+    for i in 0..n {
+        let root = find(&mut parent, i);
+        if index[root] == usize::MAX {
+            index[root] = out.len();
+            out.push(TableBlob {
+                runs: Vec::new(),
+                area_px: 0,
+                bbox: [u32::MAX, u32::MAX, 0, 0],
+                cut: false,
+            });
+        }
+        let (r, cut) = runs[i];
+        let b = &mut out[index[root]];
+        b.runs.push(r);
+        b.area_px += u64::from(r.u1 - r.u0);
+        b.bbox = [
+            b.bbox[0].min(r.u0),
+            b.bbox[1].min(r.v),
+            b.bbox[2].max(r.u1 - 1),
+            b.bbox[3].max(r.v),
+        ];
+        b.cut |= cut;
+    }
+    out
+}
+
+/// The convex outline on the table (table frame, metres) of what `blob` shows, from the floor
+/// up to `height_m`: the pixel outline's hull carried to the floor and to that height (a point
+/// above the floor is seen where the floor shows farther out), hulled again.
+pub(crate) fn obstacle_outline(blob: &TableBlob, view: &TableView, height_m: f64) -> Vec<[f64; 2]> {
+    let mut px = Vec::with_capacity(4 * blob.runs.len());
+    for r in &blob.runs {
+        let (u0, u1, v) = (f64::from(r.u0), f64::from(r.u1), f64::from(r.v));
+        px.extend([
+            Vector2::new(u0, v),
+            Vector2::new(u1, v),
+            Vector2::new(u0, v + 1.0),
+            Vector2::new(u1, v + 1.0),
+        ]);
+    }
+    let hull = convex_hull_2d(px);
+    let mut table = Vec::with_capacity(2 * hull.len());
+    for p in &hull {
+        for z in [0.0, height_m] {
+            if let Some(t) = view.pixel_to_table([p.x, p.y], z) {
+                table.push(Vector2::new(t[0], t[1]));
+            }
+        }
+    }
+    convex_hull_2d(table).iter().map(|p| [p.x, p.y]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(v: u32, u0: u32, u1: u32) -> (Run, bool) {
+        (
+            Run {
+                v,
+                u0,
+                u1,
+                label: 1,
+            },
+            false,
+        )
+    }
+
+    #[test]
+    fn runs_touching_diagonally_are_one_object() {
+        let runs = [run(0, 0, 2), run(0, 5, 6), run(1, 2, 3), run(2, 9, 10)];
+        let blobs = label_runs(&runs, 3);
+        assert_eq!(blobs.len(), 3);
+        assert_eq!(blobs[0].area_px, 3);
+        assert_eq!(blobs[0].bbox, [0, 0, 2, 1]);
+    }
+}
