@@ -3,3 +3,4 @@
 //! vision issue grows here.
 
 pub mod frames;
+pub mod optics;

@@ -1,8 +1,9 @@
 //! Vision: the camera model, the renderer, and the reference database of silhouettes (paper
-//! 5.2); thresholding, markers, matching and localisation come with the perception pipeline
-//! (paper 6.1).
+//! 5.2); thresholding and segmentation, the table markers and the camera pose they fix
+//! (paper 6.1); matching and localisation come with the perception pipeline.
 
 pub mod camera;
+pub mod markers;
 pub mod reference;
 pub mod render;
 pub mod segment;

@@ -1,0 +1,207 @@
+//! The four table markers and, from them, the camera's pose relative to the table (paper
+//! 6.1): the markers fix the table plane in the image, so part localisation needs no
+//! hand-eye calibration; the camera's mount may be a few millimetres and up to about a
+//! degree off its nominal pose.
+//!
+//! [`find_markers`] takes the frame's [`Segmentation`], picks the marker blobs near where the
+//! nominal mount projects the markers ([`detect`]: round, filled, of the disc's size),
+//! measures their centres to sub-pixel accuracy from the grey levels, fits the homography and
+//! the camera pose ([`pose`]), corrects the centres for the perspective bias of a disc's
+//! centroid, and fits again.
+//!
+//! Accuracy on rendered frames (anti-aliased, blurred, vignetted, noisy, exposure 0.7-1.2,
+//! mount off by up to 3 mm and 1 degree; `tests/markers.rs`, `benches/peers/marker_peer.py`):
+//! centres within 0.04 px of the true projections (rms 0.02 px; the thresholded blobs'
+//! centroids: 0.09 px), the pose reprojecting table points at 0-20 mm height within 0.03 px
+//! and mapping pixels back to them within 0.01 mm.
+//!
+//! Nothing here panics on any image: a frame without usable markers is a [`MarkerError`].
+
+pub mod detect;
+mod error;
+pub mod pose;
+
+use nalgebra::{Isometry3, Matrix3};
+
+pub use detect::{
+    AREA_TOLERANCE, EDGE_BAND_PX, MAX_ANISOTROPY, MIN_CONTRAST, MIN_FILL, MOUNT_ROTATION_TOL_RAD,
+    MOUNT_TRANSLATION_TOL_M, SEARCH_MARGIN, projected_disc_area, search_radius_px,
+};
+pub use error::MarkerError;
+
+use crate::cell::Cell;
+use crate::vision::TableView;
+use crate::vision::segment::{Mono8Image, Segmentation};
+
+/// The bound on the refined pose's rms reprojection error of the four centres, pixels. The
+/// centres are good to a few hundredths of a pixel; a blob wrongly taken for a marker, or
+/// intrinsics that do not fit, give pixels.
+pub const MAX_RMS_PX: f64 = 0.5;
+
+/// Where the markers are on the table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarkerLayout {
+    /// Centres in the table frame (metres, on the surface `z = 0`), in the cell file's order.
+    pub centres_table_m: [[f64; 2]; 4],
+    pub radius_m: f64,
+}
+
+impl MarkerLayout {
+    /// The markers of a cell file (`light_table.markers_mm`, `marker_diameter_mm`).
+    pub fn of_cell(cell: &Cell) -> MarkerLayout {
+        let t = &cell.file.light_table;
+        MarkerLayout {
+            centres_table_m: t.markers_mm.map(|m| [m[0] * 1e-3, m[1] * 1e-3]),
+            radius_m: 0.5e-3 * t.marker_diameter_mm,
+        }
+    }
+}
+
+/// One marker found in the image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Marker {
+    /// 0..4, as in the cell file.
+    pub index: usize,
+    /// The projection of the marker's centre (distorted pixels, the coordinates of
+    /// [`crate::vision::PinholeCamera::project`]): the grey-level centroid, corrected for the
+    /// perspective bias.
+    pub centre_px: [f64; 2],
+    /// Pixels of its blob.
+    pub area_px: u64,
+    /// Its blob's [`crate::vision::segment::Blob::label`] (so perception can skip it).
+    pub blob_label: u32,
+    /// Distance from `centre_px` to the fitted pose's projection of the marker centre.
+    pub residual_px: f64,
+}
+
+/// The markers of one frame and the camera pose they fix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarkerFit {
+    pub markers: [Marker; 4],
+    /// The nominal camera (intrinsics are not estimated) at the estimated pose.
+    pub view: TableView,
+    /// Undistorted pixels to table metres on `z = 0`
+    /// ([`TableView::homography_table_from_undistorted_px`] of `view`).
+    pub homography: Matrix3<f64>,
+    /// Rms of the markers' `residual_px`.
+    pub rms_px: f64,
+}
+
+/// Finds the four markers of `layout` in `img` (segmented as `seg`) near where the camera at
+/// its `nominal` pose would see them, and estimates the camera's pose from them.
+///
+/// Errors: [`MarkerError::Missing`] for markers not found (covered, merged with a part,
+/// out of view); [`MarkerError::Degenerate`] when the centres fix no pose;
+/// [`MarkerError::PoorFit`] when the pose does not reproject them within [`MAX_RMS_PX`];
+/// [`MarkerError::SizeMismatch`] when `img`, `seg` and the camera are of different sizes.
+pub fn find_markers(
+    img: &Mono8Image,
+    seg: &Segmentation,
+    layout: &MarkerLayout,
+    nominal: &TableView,
+) -> Result<MarkerFit, MarkerError> {
+    let cam = &nominal.camera;
+    let (image, segmentation, camera) = (
+        (img.width(), img.height()),
+        (seg.width, seg.height),
+        (cam.width_px, cam.height_px),
+    );
+    if image != segmentation || image != camera {
+        return Err(MarkerError::SizeMismatch {
+            image,
+            segmentation,
+            camera,
+        });
+    }
+
+    let mut found = [None; 4];
+    let mut near = [None; 4];
+    for (i, c) in layout.centres_table_m.iter().enumerate() {
+        let p = [c[0], c[1], 0.0];
+        near[i] = nominal
+            .table_to_pixel(p)
+            .filter(|q| q[0].is_finite() && q[1].is_finite());
+        let (Some(q), Some(radius), Some(area)) = (
+            near[i],
+            search_radius_px(nominal, p),
+            detect::projected_disc_area(nominal, *c, layout.radius_m),
+        ) else {
+            continue;
+        };
+        found[i] = detect::detect(img, seg, q, radius, area);
+    }
+    let missing: Vec<usize> = (0..4).filter(|&i| found[i].is_none()).collect();
+    if !missing.is_empty() {
+        return Err(MarkerError::Missing {
+            near_px: missing.iter().map(|&i| near[i]).collect(),
+            markers: missing,
+        });
+    }
+    let found = found.map(|f| f.expect("checked above"));
+    for i in 0..4 {
+        for j in i + 1..4 {
+            if found[i].label == found[j].label {
+                return Err(MarkerError::Degenerate {
+                    reason: format!("markers {i} and {j} are the same blob"),
+                });
+            }
+        }
+    }
+
+    let pts = layout.centres_table_m;
+    let no_pose = || MarkerError::Degenerate {
+        reason: "the marker centres fix no camera pose (collinear, or the table not in front)"
+            .into(),
+    };
+    let measured = found.map(|f| f.centre_px);
+    let (t0, _) = pose::estimate(cam, &pts, &measured).ok_or_else(no_pose)?;
+    // perspective bias of the disc centroids under this pose, then the pose again
+    let view0 = view_of(nominal, &t0);
+    let mut corrected = measured;
+    for (i, c) in pts.iter().enumerate() {
+        let (Some(centroid), Some(centre)) = (
+            pose::disc_centroid_px(&view0, *c, layout.radius_m),
+            view0.table_to_pixel([c[0], c[1], 0.0]),
+        ) else {
+            return Err(no_pose());
+        };
+        corrected[i] = [
+            measured[i][0] - (centroid[0] - centre[0]),
+            measured[i][1] - (centroid[1] - centre[1]),
+        ];
+    }
+    let (t, r) = pose::refine(cam, &t0, &pts, &corrected).ok_or_else(no_pose)?;
+    let rms_px = (r.norm_squared() / 4.0).sqrt();
+    let fits = rms_px <= MAX_RMS_PX; // false for NaN too
+    if !fits {
+        return Err(MarkerError::PoorFit {
+            rms_px,
+            bound_px: MAX_RMS_PX,
+        });
+    }
+    let view = view_of(nominal, &t);
+    let homography = view
+        .homography_table_from_undistorted_px()
+        .ok_or_else(no_pose)?;
+    let markers = std::array::from_fn(|i| Marker {
+        index: i,
+        centre_px: corrected[i],
+        area_px: found[i].area,
+        blob_label: found[i].label,
+        residual_px: r[2 * i].hypot(r[2 * i + 1]),
+    });
+    Ok(MarkerFit {
+        markers,
+        view,
+        homography,
+        rms_px,
+    })
+}
+
+/// The nominal camera at `T_camera_table`.
+fn view_of(nominal: &TableView, t_camera_table: &Isometry3<f64>) -> TableView {
+    TableView {
+        camera: nominal.camera,
+        t_table_camera: t_camera_table.inverse(),
+    }
+}
