@@ -22,16 +22,10 @@ fn main() {
     let db = &bundle.content.reference;
     let camera = PinholeCamera::from_spec(&cell.file.camera);
     let renderer = Renderer::new(&camera);
+    let fine = Renderer::new(&pickcell::sim::frames::supersampled_camera(&cell));
     let view = TableView::nominal(&cell);
     let params = PerceptionParams::default();
-    let model = PerceptionModel {
-        db,
-        renderer: &renderer,
-        mesh: &cell.part.mesh,
-        params: &params,
-        inner_size_m: cell.file.light_table.inner_size_mm.map(|v| v * 1e-3),
-        t_base_table: cell.t_base_table,
-    };
+    let model = PerceptionModel::new(&cell, db, &renderer, &params);
     for (i, p) in db.poses.iter().enumerate() {
         println!(
             "pose {i} elongation {:.3} area {:.1} mm2 outline h {:.2} mm holes {:?}",
@@ -55,6 +49,7 @@ fn main() {
     let mut per_pose = vec![(0usize, 0usize); 9];
     let mut errs: Vec<(f64, f64)> = Vec::new();
     let t0 = std::time::Instant::now();
+    let mut t_perceive = 0.0;
     for _ in 0..frames {
         let mut truth: Vec<(usize, f64, f64, f64)> = Vec::new();
         while truth.len() < 10 {
@@ -76,34 +71,23 @@ fn main() {
             .iter()
             .map(|t| cell.part_at(t.1, t.2, t.3, t.0))
             .collect();
-        let scene = Scene {
-            t_base_camera: cell.t_base_tool0_icp * cell.t_tool0_camera,
-            camera,
-            table: TableGeometry::from_spec(&cell.file.light_table, cell.t_base_table),
-            parts: poses.iter().map(|p| (&cell.part.mesh, *p)).collect(),
-        };
-        let mut pixels = renderer.render_mono8(&scene, &Shading::default());
-        pickcell::sim::frames::degrade(&mut pixels, camera.width_px, camera.height_px, &mut rng);
+        let err = pickcell::sim::optics::mount_error(
+            &mut rng,
+            pickcell::sim::frames::MOUNT_ERROR_M,
+            pickcell::sim::frames::MOUNT_ERROR_RAD,
+        );
+        let gain = rng.random_range(pickcell::sim::frames::GAIN_RANGE);
+        let (pixels, _true_view) =
+            pickcell::sim::frames::render_real(&cell, &fine, &err, &poses, gain, &mut rng);
         let img = Mono8Image::new(camera.width_px, camera.height_px, pixels).unwrap();
-        let seg = segment(&img).unwrap();
-        let marker_labels: Vec<u32> = cell
-            .file
-            .light_table
-            .markers_mm
-            .iter()
-            .filter_map(|m| {
-                let px = view.table_to_pixel([m[0] * 1e-3, m[1] * 1e-3, 0.0])?;
-                seg.blobs
-                    .iter()
-                    .min_by(|a, b| {
-                        let da = (a.centroid[0] - px[0]).hypot(a.centroid[1] - px[1]);
-                        let db = (b.centroid[0] - px[0]).hypot(b.centroid[1] - px[1]);
-                        da.total_cmp(&db)
-                    })
-                    .map(|b| b.label)
-            })
-            .collect();
-        let objs = perceive_objects(&img, &seg, &model, &view, &marker_labels);
+        let t1 = std::time::Instant::now();
+        let sc = pickcell::vision::perceive::perceive(&img, &model).unwrap();
+        t_perceive += t1.elapsed().as_secs_f64();
+        if sc.markers.is_none() {
+            println!("no markers: {:?}", sc.markers_error);
+        }
+        let view = sc.markers.as_ref().map(|m| m.view).unwrap_or(view);
+        let objs = sc.objects.clone();
         n_true += truth.len();
         for t in &truth {
             per_pose[t.0].0 += 1;
@@ -214,5 +198,8 @@ fn main() {
             dy[dy.len() - 1]
         );
     }
-    println!("{el:.1} s");
+    println!(
+        "{el:.1} s; perceive {:.1} ms per frame",
+        t_perceive * 1e3 / frames as f64
+    );
 }

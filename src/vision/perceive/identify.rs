@@ -28,6 +28,8 @@ use crate::vision::reference::{BitMask, BlobSummary, ReferenceDb, ReferenceEntry
 const PAD_PX: usize = 3;
 /// Below this elongation the principal axis does not fix the yaw.
 const MIN_ELONGATION: f64 = 1.3;
+/// Holes smaller than this many times the minimum hole area are compared by place only.
+const SHAPED_HOLE_FACTOR: f64 = 4.0;
 /// Yaw search of the aligned XOR for compact silhouettes: half range and step.
 const YAW_SEARCH_HALF_RAD: f64 = 0.035;
 const YAW_SEARCH_STEP_RAD: f64 = 0.0025;
@@ -148,13 +150,9 @@ pub(crate) fn identify(
             s.holes_agree = holes_match(
                 params,
                 &obs_holes,
+                &r.mask.holes(params.min_hole_area_px / 2),
                 &views.actual,
-                &r.mask.holes(params.min_hole_area_px),
-                &views.actual,
-                |p| p,
                 h,
-                1.0,
-                params.min_hole_area_px,
             );
             s.accepted = s.holes_agree
                 && r.deviation <= params.max_deviation_of(s.pose)
@@ -465,44 +463,44 @@ fn yaw_search(
     if d <= b { (p, d) } else { (samples[k].1, b) }
 }
 
-/// Whether the observed through-holes (`obs`, pixels of `obs_view`) are those of a reference
-/// (`reference`, pixels of `ref_view`), a reference point `p` (table frame) lying at
-/// `carry(p)` in the observed scene; tolerances scaled by `slack`.
-#[allow(clippy::too_many_arguments)]
+/// Whether the through-holes seen in the blob (`obs`) are those of the part rendered where
+/// it was localised (`rendered`), both listed down to half the minimum hole area so that a hole
+/// just at the limit still pairs: each pairs with one within the position tolerance (on the
+/// plane at `h`), a hole of shape (not a sliver) must have the same area and roundness, and a
+/// hole of full size left unpaired on either side is a difference.
 fn holes_match(
     params: &PerceptionParams,
     obs: &[Moments],
-    obs_view: &TableView,
-    reference: &[Moments],
-    ref_view: &TableView,
-    carry: impl Fn([f64; 2]) -> [f64; 2],
+    rendered: &[Moments],
+    view: &TableView,
     h: f64,
-    slack: f64,
-    min_area_px: usize,
 ) -> bool {
+    let min = params.min_hole_area_px as f64;
+    let on_plane = |m: &Moments| PlaneMoments::of(m, view, h);
     let mut used = vec![false; obs.len()];
-    for rh in reference {
-        let Some(rp) = PlaneMoments::of(rh, ref_view, h) else {
-            return false;
-        };
-        let want = carry(rp.centre_m);
+    for rh in rendered {
+        let Some(rp) = on_plane(rh) else { return false };
         let found = obs.iter().enumerate().find_map(|(k, oh)| {
-            let op = PlaneMoments::of(oh, obs_view, h)?;
-            let d =
-                ((op.centre_m[0] - want[0]).powi(2) + (op.centre_m[1] - want[1]).powi(2)).sqrt();
-            (!used[k] && d <= slack * params.hole_position_tolerance_m).then_some((k, op))
+            let op = on_plane(oh)?;
+            let d = (op.centre_m[0] - rp.centre_m[0]).hypot(op.centre_m[1] - rp.centre_m[1]);
+            (!used[k] && d <= params.hole_position_tolerance_m).then_some((k, op))
         });
-        let Some((k, op)) = found else { return false };
+        let Some((k, op)) = found else {
+            if rh.area_px >= min {
+                return false;
+            }
+            continue;
+        };
         used[k] = true;
-        let area_ok = (op.area_m2 / rp.area_m2 - 1.0).abs() <= slack * params.hole_area_tolerance;
-        let round_ok =
-            (op.roundness() - rp.roundness()).abs() <= slack * params.hole_roundness_tolerance;
+        // a sliver (a ring seen edge-on shows one) has a place but no meaningful shape
+        if rh.area_px.min(obs[k].area_px) < SHAPED_HOLE_FACTOR * min {
+            continue;
+        }
+        let area_ok = (op.area_m2 / rp.area_m2 - 1.0).abs() <= params.hole_area_tolerance;
+        let round_ok = (op.roundness() - rp.roundness()).abs() <= params.hole_roundness_tolerance;
         if !(area_ok && round_ok) {
             return false;
         }
     }
-    // an unexplained hole of full size is a difference
-    obs.iter()
-        .zip(&used)
-        .all(|(o, u)| *u || o.area_px < min_area_px as f64)
+    obs.iter().zip(&used).all(|(o, u)| *u || o.area_px < min)
 }

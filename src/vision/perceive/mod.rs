@@ -13,6 +13,7 @@
 //!
 //! Everything is a plain function of the image and the bundle's database: no I/O, no clock.
 
+mod error;
 mod identify;
 mod local_mask;
 mod objects;
@@ -21,17 +22,20 @@ mod plane_moments;
 mod render_check;
 mod scene;
 
+pub use error::PerceiveError;
 pub use identify::{BlobVerdict, PoseScore};
 pub use placement::Placement;
 pub use scene::{ObjectClass, Reason, Scene, SceneMarkers, SceneObject};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use crate::cell::Cell;
 use crate::geometry::TriMesh;
 use crate::vision::TableView;
+use crate::vision::markers::{MarkerLayout, find_markers};
 use crate::vision::reference::ReferenceDb;
 use crate::vision::render::Renderer;
-use crate::vision::segment::{Mono8Image, Segmentation};
+use crate::vision::segment::{Mono8Image, Segmentation, segment};
 use identify::Views;
 use local_mask::LocalMask;
 
@@ -111,8 +115,13 @@ impl PerceptionParams {
 }
 
 /// What perception needs from the cell and its bundle.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct PerceptionModel<'a> {
+    /// The markers on the table.
+    pub markers: MarkerLayout,
+    /// The camera on its nominal mount at the image capture pose: where to look for the
+    /// markers (the pose itself comes from them).
+    pub nominal: TableView,
     pub db: &'a ReferenceDb,
     /// A renderer of the cell's camera (its intrinsics: the pose comes from the markers).
     pub renderer: &'a Renderer,
@@ -123,10 +132,108 @@ pub struct PerceptionModel<'a> {
     pub t_base_table: Isometry3<f64>,
 }
 
+impl<'a> PerceptionModel<'a> {
+    /// The model of `cell` with its bundle's database `db` and a renderer of its camera.
+    pub fn new(
+        cell: &'a Cell,
+        db: &'a ReferenceDb,
+        renderer: &'a Renderer,
+        params: &'a PerceptionParams,
+    ) -> PerceptionModel<'a> {
+        PerceptionModel {
+            markers: MarkerLayout::of_cell(cell),
+            nominal: TableView::nominal(cell),
+            db,
+            renderer,
+            mesh: &cell.part.mesh,
+            params,
+            inner_size_m: cell.file.light_table.inner_size_mm.map(|v| v * 1e-3),
+            t_base_table: cell.t_base_table,
+        }
+    }
+}
+
+/// Perceives one image (paper 6.1): threshold and label, find the markers and the camera pose
+/// they fix, and identify and localise every object. Without all four markers, the scene has
+/// no `markers` and every object is an obstacle ("no markers on image"), placed through the
+/// nominal camera pose.
+///
+/// # Errors
+/// [`PerceiveError::SizeMismatch`] for a frame of another size than the camera's,
+/// [`PerceiveError::Segment`] for a frame without backlight.
+pub fn perceive(img: &Mono8Image, model: &PerceptionModel) -> Result<Scene, PerceiveError> {
+    let cam = &model.nominal.camera;
+    if (img.width(), img.height()) != (cam.width_px, cam.height_px) {
+        return Err(PerceiveError::SizeMismatch {
+            image: (img.width(), img.height()),
+            camera: (cam.width_px, cam.height_px),
+        });
+    }
+    let seg = segment(img)?;
+    let (markers, markers_error, objects) =
+        match find_markers(img, &seg, &model.markers, &model.nominal) {
+            Ok(fit) => {
+                let labels: Vec<u32> = fit.markers.iter().map(|m| m.blob_label).collect();
+                let objects = perceive_objects(&seg, model, &fit.view, &labels);
+                let markers = SceneMarkers {
+                    centres_px: fit.markers.each_ref().map(|m| m.centre_px),
+                    homography: fit.homography,
+                    rms_px: fit.rms_px,
+                    view: fit.view,
+                };
+                (Some(markers), None, objects)
+            }
+            Err(e) => {
+                let objects = unplaced_objects(&seg, model);
+                (None, Some(e.to_string()), objects)
+            }
+        };
+    Ok(Scene {
+        width_px: img.width(),
+        height_px: img.height(),
+        threshold: seg.threshold,
+        markers,
+        markers_error,
+        objects,
+    })
+}
+
+/// Without markers: every blob on the nominal table area is an obstacle, placed through the
+/// nominal camera pose.
+fn unplaced_objects(seg: &Segmentation, model: &PerceptionModel) -> Vec<SceneObject> {
+    let view = &model.nominal;
+    let mut out = Vec::new();
+    for blob in objects::table_blobs(seg, view, model.inner_size_m, &[]) {
+        let mask = LocalMask::from_runs(blob.runs.iter(), blob.bbox, 1);
+        let Some(m) = mask.moments() else { continue };
+        let area_m2 = plane_moments::PlaneMoments::of(&m, view, 0.0).map_or(0.0, |p| p.area_m2);
+        if area_m2 < model.params.min_object_area_m2 {
+            continue;
+        }
+        out.push(SceneObject {
+            id: out.len(),
+            area_px: blob.area_px,
+            centroid_px: m.centre_px,
+            bbox_px: blob.bbox,
+            class: ObjectClass::Obstacle {
+                outline_table_m: objects::obstacle_outline(
+                    &blob,
+                    view,
+                    model.params.obstacle_height_m,
+                ),
+                height_m: model.params.obstacle_height_m,
+            },
+            reason: Some(Reason::NoMarkers),
+            scores: Vec::new(),
+            holes_px: Vec::new(),
+        });
+    }
+    out
+}
+
 /// Perceives the objects of a segmented image seen through `view` (the marker-fixed camera
 /// pose), leaving out the blobs `marker_labels`.
 pub fn perceive_objects(
-    img: &Mono8Image,
     seg: &Segmentation,
     model: &PerceptionModel,
     view: &TableView,
@@ -151,7 +258,6 @@ pub fn perceive_objects(
         .iter()
         .map(|p| p.features.area_m2)
         .fold(0.0, f64::max);
-    let _ = img;
     let mut out = Vec::new();
     for blob in objects::table_blobs(seg, view, model.inner_size_m, marker_labels) {
         let mask = LocalMask::from_runs(blob.runs.iter(), blob.bbox, 1);
