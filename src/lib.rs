@@ -14,7 +14,8 @@
 //! - [`grasp`]: grasp plans, their validation, pickability analysis and statistics.
 //! - [`motion`]: the joint-space time model and motion primitives.
 //! - [`precompute`]: the offline stage and the versioned cell bundle it writes.
-//! - [`sim`]: simulated inputs (camera frames with the defects of real ones).
+//! - [`sim`]: simulated inputs (camera frames with the defects of real ones; the simulated
+//!   light table: drops, stacking, leaning and unsettled parts, images with ground truth).
 //! - [`pictures`]: shaded pictures for people (stable poses).
 //! - [`vision`]: the camera model (pinhole, Brown-Conrady distortion).
 

@@ -112,6 +112,26 @@ enum Command {
         #[arg(long)]
         nearest_only: bool,
     },
+    /// Simulated light-table images with ground truth: parts settled, touching, stacked,
+    /// leaning on the walls or not settled, under mount error, uneven backlight, blur and
+    /// noise. Writes DIR/sim_NNNN.png (8-bit grey) and DIR/sim_NNNN.json beside each.
+    SimImages {
+        /// Images to write.
+        #[arg(long, default_value_t = 10)]
+        count: usize,
+        /// Seed; image i of a seed is the same whatever the count.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output directory (created when missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// A cell YAML file (the embedded default cell when none is given).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Parts per image.
+        #[arg(long, default_value_t = 10)]
+        parts: usize,
+    },
 }
 
 fn main() -> ExitCode {
@@ -197,6 +217,20 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             samples,
             nearest_only,
         } => reference_db(config, sheet.as_deref(), study, samples, nearest_only),
+        Command::SimImages {
+            count,
+            seed,
+            out,
+            config,
+            parts,
+        } => {
+            let cell = load(config).context("the cell could not be loaded")?;
+            let params = pickcell::sim::light_table::SimParams {
+                parts,
+                ..Default::default()
+            };
+            cli::sim_images::run(&cell, params, count, seed, &out)
+        }
     }
 }
 

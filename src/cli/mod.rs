@@ -3,3 +3,4 @@
 pub mod grasps;
 pub mod precompute;
 pub mod progress;
+pub mod sim_images;

@@ -1,5 +1,7 @@
-//! Simulation of the cell's inputs. For now, camera frames of parts lying on the light table
-//! with the defects of a real backlit frame ([`frames`]); the simulated light table of the
-//! vision issue grows here.
+//! Simulation of the cell's inputs: camera frames of parts lying flat on the light table
+//! with the defects of a real backlit frame ([`frames`], for the segmentation benchmark), and
+//! the simulated light table of the vision issue ([`light_table`]: drops, stacking, leaning
+//! and unsettled parts, realistic images with ground truth).
 
 pub mod frames;
+pub mod light_table;
