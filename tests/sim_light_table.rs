@@ -6,6 +6,8 @@ use std::sync::OnceLock;
 
 use nalgebra::{Isometry3, Matrix4, Point3, Vector3};
 use pickcell::cell::Cell;
+use pickcell::cell::collision::distance;
+use pickcell::cell::shape::pose_from_iso;
 use pickcell::sim::light_table::{
     Arranger, GroundTruth, LightTableSim, PartState, Placement, SimParams, iso_from_mat4,
 };
@@ -134,7 +136,7 @@ fn arrangements_rest_on_the_table_walls_and_each_other_as_placed() {
     let arranger = Arranger::new(cell(), &SimParams::default()).unwrap();
     let lt = &cell().file.light_table;
     let half = [lt.inner_size_mm[0] * 0.5e-3, lt.inner_size_mm[1] * 0.5e-3];
-    let (mut on_table, mut stacked, mut leaning, mut unsettled) = (0, 0, 0, 0);
+    let (mut on_table, mut stacked, mut leaning, mut unsettled, mut across) = (0, 0, 0, 0, 0);
     for i in 0..300 {
         let arr = arranger.arrangement(5, i);
         for (k, p) in arr.parts.iter().enumerate() {
@@ -148,13 +150,33 @@ fn arrangements_rest_on_the_table_walls_and_each_other_as_placed() {
                 );
                 assert!(q.z >= -1e-9);
             }
-            // above every part it was lifted onto: no interpenetration
-            for &j in &p.rests_on {
-                let top = vertices(&arr.parts[j].t_table_part)
+            // no two hulls interpenetrate (parry's GJK, tested on its own in tests/collision.rs)
+            let hull = cell().part.hull.support_map();
+            for (j, q) in arr.parts.iter().enumerate().take(k) {
+                let d = distance(
+                    &pose_from_iso(t),
+                    hull,
+                    &pose_from_iso(&q.t_table_part),
+                    hull,
+                );
+                assert!(
+                    d > 0.0,
+                    "part {k} sinks into part {j} of arrangement {i}: {d}"
+                );
+            }
+            // a part resting on others has one end on the table, or lies above them all
+            if !p.rests_on.is_empty() {
+                let top = p
+                    .rests_on
                     .iter()
+                    .flat_map(|&j| vertices(&arr.parts[j].t_table_part))
                     .map(|q| q.z)
                     .fold(f64::NEG_INFINITY, f64::max);
-                assert!(lowest(t) >= top - 1e-9, "part {k} sinks into part {j}");
+                if lowest(t).abs() < 1e-9 {
+                    across += 1;
+                } else {
+                    assert!(lowest(t) >= top - 1e-9, "part {k} floats");
+                }
             }
             match p.placement {
                 Placement::Flat { pose } if p.rests_on.is_empty() => {
@@ -162,9 +184,9 @@ fn arrangements_rest_on_the_table_walls_and_each_other_as_placed() {
                     assert!(is_part_at(t, pose), "flat part {k} of arrangement {i}");
                     assert!(lowest(t).abs() < 1e-9);
                 }
-                Placement::Flat { .. } => {
+                Placement::Flat { pose } => {
                     stacked += 1;
-                    assert!(lowest(t) > 1e-4, "a stacked part is lifted");
+                    assert!(!is_part_at(t, pose), "a stacked part is tilted");
                 }
                 Placement::Leaning { wall } => {
                     leaning += 1;
@@ -207,6 +229,14 @@ fn arrangements_rest_on_the_table_walls_and_each_other_as_placed() {
         (0.05..0.4).contains(&share(stacked)),
         "stacked {}",
         share(stacked)
+    );
+    // most stacked parts tip over the part below rather than float above it
+    assert!(
+        across * 2 > stacked,
+        "{across} of {stacked} stacked parts rest across"
+    );
+    eprintln!(
+        "{on_table} on the table, {stacked} stacked ({across} across), {leaning} leaning, {unsettled} unsettled"
     );
 }
 
@@ -416,9 +446,12 @@ fn state_frequencies_over_200_images() {
     let s = sim();
     let mut n = std::collections::BTreeMap::new();
     let (mut near_wall, mut out_of_view, mut total) = (0, 0, 0);
-    let started = std::time::Instant::now();
+    let mut times = Vec::new();
     for index in 0..200 {
-        for p in s.image(1, index).truth.parts {
+        let started = std::time::Instant::now();
+        let img = s.image(1, index);
+        times.push(started.elapsed().as_secs_f64());
+        for p in img.truth.parts {
             *n.entry(format!("{:?}", p.state)).or_insert(0usize) += 1;
             near_wall += usize::from(p.near_wall);
             out_of_view += usize::from(!p.in_view);
@@ -428,9 +461,13 @@ fn state_frequencies_over_200_images() {
     for (k, v) in &n {
         println!("{k}: {v} ({:.1} %)", 100.0 * *v as f64 / total as f64);
     }
+    println!("near a wall {near_wall}, not fully in view {out_of_view}, of {total}",);
+    times.sort_by(f64::total_cmp);
     println!(
-        "near a wall {near_wall}, not fully in view {out_of_view}, of {total}; {:.2} s per image",
-        started.elapsed().as_secs_f64() / 200.0
+        "per image: min {:.3} s, median {:.3} s, max {:.3} s",
+        times[0],
+        times[times.len() / 2],
+        times[times.len() - 1]
     );
     assert!(n["Settled"] > total / 2);
 }

@@ -3,24 +3,35 @@
 //! RNG, so its statistics (stable-pose frequencies, the share of each state) can be checked
 //! over thousands of drops in well under a second.
 //!
-//! Not physics, plausibility: a part is placed, and when its footprint (the convex outline of
-//! its hull seen from above) overlaps an earlier part's, it is tilted a few degrees and
-//! lifted until its lowest point is level with the highest point of every part below it, so
-//! no two meshes interpenetrate. Leaning parts rest with their low end on the table and their
-//! high end on an inner wall face; unsettled parts rest on their lowest vertex.
+//! Not physics, plausibility: a part is placed flat, and when its footprint (the convex
+//! outline of its hull seen from above) overlaps an earlier part's, it tips over that part:
+//! turned about its far end until its hull clears every earlier hull (exact GJK tests), one
+//! end on the table and one on the part below. When it cannot (dropped onto the middle of a
+//! part), it is tilted a few degrees and lifted until its lowest point is level with the
+//! highest point of every part below it. Hulls never interpenetrate, so neither do meshes.
+//! Leaning parts rest with their low end on the table and their high end on an inner wall
+//! face; unsettled parts rest on their lowest vertex.
 
 use nalgebra::{Isometry3, Point2, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{SimError, SimParams};
-use crate::cell::Cell;
+use crate::cell::collision::within;
+use crate::cell::shape::pose_from_iso;
+use crate::cell::{Cell, ConvexShape};
 
 /// Position attempts for a leaning or unsettled part to land clear of the parts already
 /// there (a part does not stay on top of a leaning or tumbling one) before it is stacked.
 const CLEAR_ATTEMPTS: usize = 12;
 /// Attempts to draw an orientation meeting the constraints of a leaning or unsettled part.
 const ORIENTATION_ATTEMPTS: usize = 200;
+/// Steepest tip of a part resting across another, degrees (beyond it the part is lifted
+/// instead: it would slide off).
+const MAX_ACROSS_DEG: f64 = 35.0;
+/// Gap kept between the hulls of parts resting on each other, metres (a resting contact,
+/// without ever interpenetrating).
+const CLEARANCE_M: f64 = 1e-5;
 
 /// One of the four inner wall faces, by the table-frame axis it closes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -103,6 +114,8 @@ pub struct Arranger {
     long_axis_rad: Vec<f64>,
     /// Convex hull vertices, part frame.
     hull: Vec<Point3<f64>>,
+    /// The same hull for exact clearance tests.
+    shape: std::sync::Arc<ConvexShape>,
     half_m: [f64; 2],
     wall_height_m: f64,
     wall_margin_m: f64,
@@ -160,6 +173,7 @@ impl Arranger {
             poses,
             long_axis_rad,
             hull,
+            shape: cell.part.hull.clone(),
             half_m: [lt.inner_size_mm[0] * 0.5e-3, lt.inner_size_mm[1] * 0.5e-3],
             wall_height_m: lt.wall_height_mm * 1e-3,
             wall_margin_m: cell.file.reference_db.wall_margin_mm * 1e-3,
@@ -256,7 +270,7 @@ impl Arranger {
             }
         };
         let t = Isometry3::translation(x, y, 0.0) * oriented;
-        self.settle(rng, t, Placement::Flat { pose }, placed, true)
+        self.settle(rng, t, Placement::Flat { pose }, placed)
     }
 
     fn leaning(&self, rng: &mut ChaCha8Rng, placed: &[Placed]) -> Option<Placed> {
@@ -349,47 +363,47 @@ impl Arranger {
         None
     }
 
-    /// Lifts `t` onto the earlier parts its footprint overlaps (tilted a few degrees first
-    /// when `tilt`), or leaves it on the table.
+    /// Where a flat part `t` whose footprint overlaps earlier parts comes to rest: on the
+    /// table, when its hull clears theirs after all (tucked under an overhang); else resting
+    /// across them ([`Self::rest_across`]); else, when no such rest exists (dropped onto the
+    /// middle of a part, or its low end would land on a third part), tilted a few degrees
+    /// and lifted until its lowest point is level with the highest point of every part
+    /// below it.
     fn settle(
         &self,
         rng: &mut ChaCha8Rng,
         t: Isometry3<f64>,
         placement: Placement,
         placed: &[Placed],
-        tilt: bool,
     ) -> Placed {
         let cand = self.placed(t, placement);
         let under: Vec<usize> = (0..placed.len())
             .filter(|&j| placed[j].footprint.overlaps(&cand.footprint))
             .collect();
-        if under.is_empty() {
+        if under.is_empty() || self.clear(&t, placed) {
             return cand;
         }
-        let mut t = t;
-        if tilt {
-            let c = cand.footprint.centre();
-            let a = rng.random_range(0.0..std::f64::consts::TAU);
-            let axis = Unit::new_normalize(Vector3::new(a.cos(), a.sin(), 0.0));
-            let r = UnitQuaternion::from_axis_angle(
-                &axis,
-                uniform(rng, self.params.stack_tilt_deg).to_radians(),
-            );
-            let c = Vector3::new(c.x, c.y, 0.0);
-            t = Isometry3::from_parts(Translation3::from(c - r * c), r) * t;
-            // the tilt may push an end over a wall: back inside
-            let (lo, hi) = self.extent(&t);
-            let back = |lo: f64, hi: f64, half: f64| (-half - lo).max(0.0) - (hi - half).max(0.0);
-            t = Isometry3::translation(
-                back(lo.x, hi.x, self.half_m[0]),
-                back(lo.y, hi.y, self.half_m[1]),
-                0.0,
-            ) * t;
+        let with = |rests: &Placed| -> Vec<usize> {
+            (0..placed.len())
+                .filter(|&j| under.contains(&j) || placed[j].footprint.overlaps(&rests.footprint))
+                .collect()
+        };
+        if let Some(across) = self.rest_across(&cand, &under, placed) {
+            let mut out = self.placed(across, placement);
+            out.rests_on = with(&out);
+            return out;
         }
+        let c = cand.footprint.centre();
+        let a = rng.random_range(0.0..std::f64::consts::TAU);
+        let axis = Unit::new_normalize(Vector3::new(a.cos(), a.sin(), 0.0));
+        let r = UnitQuaternion::from_axis_angle(
+            &axis,
+            uniform(rng, self.params.stack_tilt_deg).to_radians(),
+        );
+        let c = Vector3::new(c.x, c.y, 0.0);
+        let t = self.pushed_inside(Isometry3::from_parts(Translation3::from(c - r * c), r) * t);
         let tilted = self.placed(t, placement);
-        let rests_on: Vec<usize> = (0..placed.len())
-            .filter(|&j| under.contains(&j) || placed[j].footprint.overlaps(&tilted.footprint))
-            .collect();
+        let rests_on = with(&tilted);
         let top = rests_on
             .iter()
             .map(|&j| placed[j].top_z)
@@ -400,6 +414,93 @@ impl Arranger {
         );
         out.rests_on = rests_on;
         out
+    }
+
+    /// A flat part landing on the edge of others (`under`, by footprint) tips over them:
+    /// turned about the horizontal line under one of its ends, lowered onto the table, by the
+    /// smallest angle (up to [`MAX_ACROSS_DEG`], to 0.001 deg) at which its hull clears every
+    /// earlier part's. So it rests with one end on the table and touches a part below. The
+    /// end away from the parts below is tried first, then seven other directions 45 deg
+    /// apart; the least tip wins.
+    fn rest_across(
+        &self,
+        cand: &Placed,
+        under: &[usize],
+        placed: &[Placed],
+    ) -> Option<Isometry3<f64>> {
+        let below = under
+            .iter()
+            .map(|&j| placed[j].footprint.centre().coords)
+            .sum::<nalgebra::Vector2<f64>>()
+            / under.len() as f64;
+        let d2 = below - cand.footprint.centre().coords;
+        let a0 = if d2.norm() < 1e-6 {
+            0.0
+        } else {
+            d2.y.atan2(d2.x)
+        };
+        let tip = |a: f64, deg: f64| {
+            // turning about d x z lifts the side towards d; the pivot is the far end
+            let d = Vector3::new(a.cos(), a.sin(), 0.0);
+            let far = cand
+                .points
+                .iter()
+                .map(|p| d.dot(&p.coords))
+                .fold(f64::INFINITY, f64::min);
+            let pivot = d * far;
+            let r = UnitQuaternion::from_axis_angle(
+                &Unit::new_normalize(d.cross(&Vector3::z())),
+                deg.to_radians(),
+            );
+            let t = Isometry3::from_parts(Translation3::from(pivot - r * pivot), r) * cand.t;
+            Isometry3::translation(0.0, 0.0, -self.lowest(&t)) * t
+        };
+        let (a, mut hi) = [0.0, 1.0, -1.0, 2.0, -2.0, 3.0, -3.0, 4.0]
+            .iter()
+            .map(|k| a0 + k * std::f64::consts::FRAC_PI_4)
+            .filter_map(|a| {
+                (1..=MAX_ACROSS_DEG as usize)
+                    .map(|k| k as f64)
+                    .find(|&deg| self.clear(&tip(a, deg), placed))
+                    .map(|deg| (a, deg))
+            })
+            .min_by(|x, y| x.1.total_cmp(&y.1))?;
+        let mut lo = hi - 1.0;
+        while hi - lo > 1e-3 {
+            let mid = 0.5 * (lo + hi);
+            if self.clear(&tip(a, mid), placed) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let t = tip(a, hi);
+        let (lo, hi) = self.extent(&t);
+        let inside = lo.x >= -self.half_m[0]
+            && hi.x <= self.half_m[0]
+            && lo.y >= -self.half_m[1]
+            && hi.y <= self.half_m[1];
+        inside.then_some(t)
+    }
+
+    /// Whether the part's hull at `t` keeps [`CLEARANCE_M`] from every earlier part's.
+    fn clear(&self, t: &Isometry3<f64>, placed: &[Placed]) -> bool {
+        let me = pose_from_iso(t);
+        let hull = self.shape.support_map();
+        placed
+            .iter()
+            .all(|q| !within(&me, hull, &pose_from_iso(&q.t), hull, CLEARANCE_M))
+    }
+
+    /// `t` shifted the least to bring its footprint inside the inner walls.
+    fn pushed_inside(&self, t: Isometry3<f64>) -> Isometry3<f64> {
+        let (lo, hi) = self.extent(&t);
+        let back = |lo: f64, hi: f64, half: f64| (-half - lo).max(0.0) - (hi - half).max(0.0);
+        Isometry3::translation(
+            back(lo.x, hi.x, self.half_m[0]),
+            back(lo.y, hi.y, self.half_m[1]),
+            0.0,
+        ) * t
     }
 
     fn placed(&self, t: Isometry3<f64>, placement: Placement) -> Placed {

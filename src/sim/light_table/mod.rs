@@ -420,3 +420,47 @@ impl LightTableSim {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_default_per_field_and_are_checked() {
+        let p: SimParams = serde_json::from_str(r#"{ "parts": 3, "noise_sigma": [1.0, 1.5] }"#)
+            .expect("partial parameters");
+        assert_eq!(p.parts, 3);
+        assert_eq!(p.noise_sigma, [1.0, 1.5]);
+        assert_eq!(p.lean_deg, SimParams::default().lean_deg);
+        assert!(p.check().is_ok());
+        let bad = SimParams {
+            blur_sigma_px: [0.9, 0.5],
+            ..SimParams::default()
+        };
+        assert!(matches!(
+            bad.check(),
+            Err(SimError::Parameter {
+                key: "blur_sigma_px",
+                ..
+            })
+        ));
+        assert!(serde_json::from_str::<SimParams>(r#"{ "partz": 3 }"#).is_err());
+    }
+
+    #[test]
+    fn the_simulator_can_serve_several_threads() {
+        fn shared<T: Send + Sync>() {}
+        shared::<LightTableSim>();
+    }
+
+    #[test]
+    fn image_streams_differ_by_index_and_by_purpose() {
+        use rand::Rng;
+        let mut a = stream_rng(1, 0, Stream::Arrangement);
+        let mut b = stream_rng(1, 1, Stream::Arrangement);
+        let mut c = stream_rng(1, 0, Stream::Imaging);
+        let (x, y, z): (u64, u64, u64) = (a.random(), b.random(), c.random());
+        assert!(x != y && x != z && y != z);
+        assert_eq!(x, stream_rng(1, 0, Stream::Arrangement).random::<u64>());
+    }
+}
