@@ -68,8 +68,8 @@ impl Wall {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Placement {
     /// Dropped flat: in stable pose `pose` (drawn with the poses' probabilities), exactly as
-    /// [`Cell::part_at`] places it when on the table; tilted a few degrees when lifted onto
-    /// other parts (see [`PlacedPart::rests_on`]).
+    /// [`Cell::part_at`] places it when on the table; tipped over the parts it landed on, or
+    /// tilted a few degrees and lifted onto them (see [`PlacedPart::rests_on`]).
     Flat { pose: usize },
     /// Low end on the table, high end against `wall`'s inner face.
     Leaning { wall: Wall },
@@ -83,8 +83,8 @@ pub struct PlacedPart {
     /// Table frame (origin at the centre of the backlit surface, z up).
     pub t_table_part: Isometry3<f64>,
     pub placement: Placement,
-    /// The earlier parts whose footprint this part overlaps and above which it was lifted;
-    /// empty when it rests on the table.
+    /// The earlier parts whose footprint this part overlaps and which it rests on (tipped
+    /// over them, or lifted above them); empty when it lies on the table alone.
     pub rests_on: Vec<usize>,
     /// Some hull point lies within the reference database's wall margin of a wall face.
     pub near_wall: bool,

@@ -57,7 +57,8 @@ pub struct SimParams {
     pub drop_on_part_fraction: f64,
     /// Tilt of a leaning part, degrees (range).
     pub lean_deg: [f64; 2],
-    /// Tilt of a part lying on other parts, degrees (range).
+    /// Tilt of a part lifted onto the middle of other parts, degrees (range; a part landing
+    /// on another's edge tips over it by the angle at which it comes to rest instead).
     pub stack_tilt_deg: [f64; 2],
     /// An unsettled or leaning part is at least this far from every stable orientation,
     /// degrees.
