@@ -3,10 +3,10 @@
 use pickcell::cell::Cell;
 use pickcell::precompute::CellBundle;
 use pickcell::vision::perceive::{
-    ObjectClass, PerceptionModel, PerceptionParams, perceive_objects,
+    ObjectClass, PerceptionModel, PerceptionParams,
 };
-use pickcell::vision::render::{Renderer, Scene, Shading, TableGeometry};
-use pickcell::vision::segment::{Mono8Image, segment};
+use pickcell::vision::render::Renderer;
+use pickcell::vision::segment::Mono8Image;
 use pickcell::vision::{PinholeCamera, TableView};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -92,8 +92,8 @@ fn main() {
             "level": seg.threshold.level,
             "backlight": seg.threshold.backlight,
             "pickcell": {
-                "markers_px": fit.markers.map(|m| m.centre_px),
-                "blob_labels": fit.markers.map(|m| m.blob_label),
+                "markers_px": fit.markers.iter().map(|m| m.centre_px).collect::<Vec<_>>(),
+                "blob_labels": fit.markers.iter().map(|m| m.blob_label).collect::<Vec<_>>(),
                 "rms_px": fit.rms_px,
                 "t_table_camera": pose_json(&fit.view.t_table_camera),
             },
@@ -106,7 +106,7 @@ fn main() {
             png.display(),
             f.gain,
             seg.blobs.len(),
-            fit.markers.map(|m| m.blob_label),
+            fit.markers.iter().map(|m| m.blob_label).collect::<Vec<_>>(),
             fit.rms_px
         );
     }

@@ -112,6 +112,57 @@ enum Command {
         #[arg(long)]
         nearest_only: bool,
     },
+    /// Perceive one camera image (PNG or PGM, 8-bit grey): find the markers, identify and
+    /// localise the parts, and list every object with its class and the reason it was not
+    /// identified (paper 6.1). Needs the cell's bundle (`pickcell precompute`).
+    Perceive {
+        /// The image file.
+        image: PathBuf,
+        /// A cell YAML file (the embedded default cell when none is given).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The cell bundle (default: beside the cell file, or default_cell.bundle here).
+        #[arg(long)]
+        bundle: Option<PathBuf>,
+        /// Print JSON: the markers, the homography and the objects, each with `class`,
+        /// `stable_pose`, `T_base_part` (4x4 row-major, metres) and `reason`.
+        #[arg(long)]
+        json: bool,
+        /// Write an annotated picture of the result (like the paper's Figure 7) here.
+        #[arg(long)]
+        debug: Option<PathBuf>,
+    },
+    /// Score perception against the simulated light table's ground truth over many seeded
+    /// images: false identifications, recall over settled parts, localisation errors, and
+    /// the paper's Table IV rows for the vision stage.
+    EvaluateVision {
+        /// Images to simulate and perceive.
+        #[arg(long, default_value_t = 500)]
+        images: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Parts per image.
+        #[arg(long, default_value_t = 10)]
+        parts: usize,
+        /// Worker threads (each renders and perceives whole images).
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// A cell YAML file (the embedded default cell when none is given).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The cell bundle (default: beside the cell file, or default_cell.bundle here).
+        #[arg(long)]
+        bundle: Option<PathBuf>,
+        /// Write every image's score and the summary as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write debug pictures of the first --debug-count images (and of any image with a
+        /// false identification) into this directory.
+        #[arg(long)]
+        debug_dir: Option<PathBuf>,
+        #[arg(long, default_value_t = 5)]
+        debug_count: usize,
+    },
     /// Simulated light-table images with ground truth: parts settled, touching, stacked,
     /// leaning on the walls or not settled, under mount error, uneven backlight, blur and
     /// noise. Writes DIR/sim_NNNN.png (8-bit grey) and DIR/sim_NNNN.json beside each.
@@ -217,6 +268,43 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             samples,
             nearest_only,
         } => reference_db(config, sheet.as_deref(), study, samples, nearest_only),
+        Command::Perceive {
+            image,
+            config,
+            bundle,
+            json,
+            debug,
+        } => {
+            let bundle =
+                bundle.unwrap_or_else(|| cli::precompute::default_bundle_path(config.as_deref()));
+            let cell = load(config).context("the cell could not be loaded")?;
+            cli::perceive::run(&cell, &bundle, &image, json, debug.as_deref())
+        }
+        Command::EvaluateVision {
+            images,
+            seed,
+            parts,
+            threads,
+            config,
+            bundle,
+            json,
+            debug_dir,
+            debug_count,
+        } => {
+            let bundle =
+                bundle.unwrap_or_else(|| cli::precompute::default_bundle_path(config.as_deref()));
+            let cell = load(config).context("the cell could not be loaded")?;
+            let args = cli::evaluate_vision::EvalArgs {
+                images,
+                seed,
+                parts,
+                threads,
+                json: json.as_deref(),
+                debug_dir: debug_dir.as_deref(),
+                debug_count,
+            };
+            cli::evaluate_vision::run(&cell, &bundle, &args)
+        }
         Command::SimImages {
             count,
             seed,

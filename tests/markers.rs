@@ -196,18 +196,20 @@ fn the_extremes_of_exposure() {
 }
 
 #[test]
-fn a_part_on_a_marker_makes_it_missing_and_a_dark_patch_too() {
+fn a_part_on_a_marker_leaves_three_and_a_dark_patch_on_another_none() {
     let m = MarkerLayout::of_cell(cell()).centres_table_m;
     let (mut pixels, view) = frame_with_parts(&[(m[2][0], m[2][1], 0.3)], 1.0, 11);
-    match fit(&pixels) {
-        Err(MarkerError::Missing { markers, near_px }) => {
-            assert_eq!(markers, vec![2]);
-            assert_eq!(near_px.len(), 1);
-        }
-        other => panic!("expected marker 2 missing, got {other:?}"),
+    // three markers fix the pose exactly: it must still be the true one
+    let three = fit(&pixels).expect("three markers fix the pose");
+    assert_eq!(three.missing, vec![2]);
+    assert_eq!(three.markers.iter().map(|k| k.index).collect::<Vec<_>>(), vec![0, 1, 3]);
+    for p in [[0.0, 0.0, 0.0], [0.15, -0.1, 0.01], [-0.17, 0.12, 0.0]] {
+        let (a, b) = (
+            view.table_to_pixel(p).unwrap(),
+            three.view.table_to_pixel(p).unwrap(),
+        );
+        assert!((a[0] - b[0]).hypot(a[1] - b[1]) < 0.15, "{p:?}: {a:?} vs {b:?}");
     }
-    let msg = fit(&pixels).unwrap_err().to_string();
-    assert!(msg.contains("marker 2 not found near pixel ("), "{msg}");
     // paint a dark patch over marker 0 as well (a hand, a rag)
     let cam = view.camera;
     let c = view.table_to_pixel([m[0][0], m[0][1], 0.0]).unwrap();
@@ -217,9 +219,14 @@ fn a_part_on_a_marker_makes_it_missing_and_a_dark_patch_too() {
         }
     }
     match fit(&pixels) {
-        Err(MarkerError::Missing { markers, .. }) => assert_eq!(markers, vec![0, 2]),
+        Err(MarkerError::Missing { markers, near_px }) => {
+            assert_eq!(markers, vec![0, 2]);
+            assert_eq!(near_px.len(), 2);
+        }
         other => panic!("expected markers 0 and 2 missing, got {other:?}"),
     }
+    let msg = fit(&pixels).unwrap_err().to_string();
+    assert!(msg.contains("marker 0") && msg.contains("near pixel ("), "{msg}");
 }
 
 #[test]

@@ -25,6 +25,7 @@
 mod error;
 mod hull;
 pub mod hull2d;
+pub mod mat4;
 mod mass;
 mod mesh;
 mod obj;

@@ -102,7 +102,7 @@ pub fn perception_picture(
         }
     }
     if let Some(m) = &scene.markers {
-        for c in &m.centres_px {
+        for c in m.centres_px.iter().flatten() {
             cross(&mut canvas, *c, 8 * thick, thick, CYAN);
         }
     }

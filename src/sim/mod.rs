@@ -6,3 +6,4 @@
 pub mod frames;
 pub mod light_table;
 pub mod optics;
+pub mod vision_score;

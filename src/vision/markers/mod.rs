@@ -77,7 +77,12 @@ pub struct Marker {
 /// The markers of one frame and the camera pose they fix.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MarkerFit {
-    pub markers: [Marker; 4],
+    /// The markers found, in the cell file's order: all four, or three when one is covered
+    /// (three fix the pose exactly, with no redundancy: the pose must then lie within twice
+    /// the mount tolerance of the nominal one).
+    pub markers: Vec<Marker>,
+    /// The marker not found, if any.
+    pub missing: Vec<usize>,
     /// The nominal camera (intrinsics are not estimated) at the estimated pose.
     pub view: TableView,
     /// Undistorted pixels to table metres on `z = 0`
@@ -131,16 +136,18 @@ pub fn find_markers(
         found[i] = detect::detect(img, seg, q, radius, area);
     }
     let missing: Vec<usize> = (0..4).filter(|&i| found[i].is_none()).collect();
-    if !missing.is_empty() {
+    if missing.len() > 1 {
         return Err(MarkerError::Missing {
             near_px: missing.iter().map(|&i| near[i]).collect(),
             markers: missing,
         });
     }
-    let found = found.map(|f| f.expect("checked above"));
-    for i in 0..4 {
-        for j in i + 1..4 {
-            if found[i].label == found[j].label {
+    let seen: Vec<(usize, detect::Detection)> = (0..4)
+        .filter_map(|i| found[i].map(|f| (i, f)))
+        .collect();
+    for (a, (i, fi)) in seen.iter().enumerate() {
+        for (j, fj) in &seen[a + 1..] {
+            if fi.label == fj.label {
                 return Err(MarkerError::Degenerate {
                     reason: format!("markers {i} and {j} are the same blob"),
                 });
@@ -148,30 +155,40 @@ pub fn find_markers(
         }
     }
 
-    let pts = layout.centres_table_m;
+    let pts: Vec<[f64; 2]> = seen.iter().map(|(i, _)| layout.centres_table_m[*i]).collect();
     let no_pose = || MarkerError::Degenerate {
         reason: "the marker centres fix no camera pose (collinear, or the table not in front)"
             .into(),
     };
-    let measured = found.map(|f| f.centre_px);
-    let (t0, _) = pose::estimate(cam, &pts, &measured).ok_or_else(no_pose)?;
+    let measured: Vec<[f64; 2]> = seen.iter().map(|(_, f)| f.centre_px).collect();
+    let t_nominal = nominal.t_table_camera.inverse();
+    let t0 = if let (Ok(p4), Ok(m4)) = (
+        <[[f64; 2]; 4]>::try_from(pts.as_slice()),
+        <[[f64; 2]; 4]>::try_from(measured.as_slice()),
+    ) {
+        pose::estimate(cam, &p4, &m4).ok_or_else(no_pose)?.0
+    } else {
+        // three markers fix the pose exactly: start from the nominal mount, which is near
+        // enough to pick the right solution, and check the result stays near it
+        pose::refine(cam, &t_nominal, &pts, &measured).ok_or_else(no_pose)?.0
+    };
     // perspective bias of the disc centroids under this pose, then the pose again
     let view0 = view_of(nominal, &t0);
-    let mut corrected = measured;
-    for (i, c) in pts.iter().enumerate() {
+    let mut corrected = measured.clone();
+    for (k, c) in pts.iter().enumerate() {
         let (Some(centroid), Some(centre)) = (
             pose::disc_centroid_px(&view0, *c, layout.radius_m),
             view0.table_to_pixel([c[0], c[1], 0.0]),
         ) else {
             return Err(no_pose());
         };
-        corrected[i] = [
-            measured[i][0] - (centroid[0] - centre[0]),
-            measured[i][1] - (centroid[1] - centre[1]),
+        corrected[k] = [
+            measured[k][0] - (centroid[0] - centre[0]),
+            measured[k][1] - (centroid[1] - centre[1]),
         ];
     }
     let (t, r) = pose::refine(cam, &t0, &pts, &corrected).ok_or_else(no_pose)?;
-    let rms_px = (r.norm_squared() / 4.0).sqrt();
+    let rms_px = (r.norm_squared() / pts.len() as f64).sqrt();
     let fits = rms_px <= MAX_RMS_PX; // false for NaN too
     if !fits {
         return Err(MarkerError::PoorFit {
@@ -179,19 +196,35 @@ pub fn find_markers(
             bound_px: MAX_RMS_PX,
         });
     }
+    if let [lost] = missing[..] {
+        // with no redundancy, only a pose within the mount tolerance is believed
+        let d = t * t_nominal.inverse();
+        let (dt, dr) = (d.translation.vector.norm(), d.rotation.angle());
+        if dt > 2.0 * detect::MOUNT_TRANSLATION_TOL_M || dr > 2.0 * detect::MOUNT_ROTATION_TOL_RAD {
+            return Err(MarkerError::Missing {
+                markers: vec![lost],
+                near_px: vec![near[lost]],
+            });
+        }
+    }
     let view = view_of(nominal, &t);
     let homography = view
         .homography_table_from_undistorted_px()
         .ok_or_else(no_pose)?;
-    let markers = std::array::from_fn(|i| Marker {
-        index: i,
-        centre_px: corrected[i],
-        area_px: found[i].area,
-        blob_label: found[i].label,
-        residual_px: r[2 * i].hypot(r[2 * i + 1]),
-    });
+    let markers = seen
+        .iter()
+        .enumerate()
+        .map(|(k, (i, f))| Marker {
+            index: *i,
+            centre_px: corrected[k],
+            area_px: f.area,
+            blob_label: f.label,
+            residual_px: r[2 * k].hypot(r[2 * k + 1]),
+        })
+        .collect();
     Ok(MarkerFit {
         markers,
+        missing,
         view,
         homography,
         rms_px,

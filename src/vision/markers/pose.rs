@@ -18,8 +18,8 @@
 //! subtracted from the measurement before the pose is estimated again.
 
 use nalgebra::{
-    Isometry3, Matrix3, Point2, Point3, Rotation3, SMatrix, SVector, Translation3, UnitQuaternion,
-    Vector3,
+    DMatrix, DVector, Isometry3, Matrix3, Point2, Point3, Rotation3, SMatrix, SVector,
+    Translation3, UnitQuaternion, Vector3,
 };
 
 use crate::vision::{PinholeCamera, TableView};
@@ -127,14 +127,14 @@ pub(crate) fn pose_from_homography(
 fn residuals(
     camera: &PinholeCamera,
     t_camera_table: &Isometry3<f64>,
-    p: &[[f64; 2]; 4],
-    px: &[[f64; 2]; 4],
-) -> Option<SVector<f64, 8>> {
-    let mut r = SVector::<f64, 8>::zeros();
-    for i in 0..4 {
-        let q = camera.project(&(t_camera_table * Point3::new(p[i][0], p[i][1], 0.0)))?;
-        r[2 * i] = q.x - px[i][0];
-        r[2 * i + 1] = q.y - px[i][1];
+    p: &[[f64; 2]],
+    px: &[[f64; 2]],
+) -> Option<DVector<f64>> {
+    let mut r = DVector::<f64>::zeros(2 * p.len());
+    for (i, (p, px)) in p.iter().zip(px).enumerate() {
+        let q = camera.project(&(t_camera_table * Point3::new(p[0], p[1], 0.0)))?;
+        r[2 * i] = q.x - px[0];
+        r[2 * i + 1] = q.y - px[1];
     }
     r.iter().all(|v| v.is_finite()).then_some(r)
 }
@@ -148,29 +148,34 @@ fn perturb(t: &Isometry3<f64>, d: &SVector<f64, 6>) -> Isometry3<f64> {
     ) * t
 }
 
-/// Levenberg-Marquardt on the reprojection error from `t0`; the refined `T_camera_table` and
-/// its residuals. `None` when even `t0` does not project all points.
+/// Levenberg-Marquardt on the reprojection error from `t0` (three or more points: three fix
+/// the pose exactly, from a start near enough to pick the right one of P3P's solutions); the
+/// refined `T_camera_table` and its residuals. `None` when even `t0` does not project all
+/// points, or fewer than three are given.
 pub(crate) fn refine(
     camera: &PinholeCamera,
     t0: &Isometry3<f64>,
-    p: &[[f64; 2]; 4],
-    px: &[[f64; 2]; 4],
-) -> Option<(Isometry3<f64>, SVector<f64, 8>)> {
+    p: &[[f64; 2]],
+    px: &[[f64; 2]],
+) -> Option<(Isometry3<f64>, DVector<f64>)> {
+    if p.len() < 3 || p.len() != px.len() {
+        return None;
+    }
     let mut t = *t0;
     let mut r = residuals(camera, &t, p, px)?;
     let mut cost = r.norm_squared();
     let mut mu = 1e-3;
     for _ in 0..LM_ITERATIONS {
-        let mut j = SMatrix::<f64, 8, 6>::zeros();
+        let mut j = DMatrix::<f64>::zeros(2 * p.len(), 6);
         let h = 1e-7;
         for k in 0..6 {
             let mut d = SVector::<f64, 6>::zeros();
             d[k] = h;
             let rk = residuals(camera, &perturb(&t, &d), p, px)?;
-            j.set_column(k, &((rk - r) / h));
+            j.set_column(k, &((rk - &r) / h));
         }
-        let jtj = j.transpose() * j;
-        let g = j.transpose() * r;
+        let jtj: SMatrix<f64, 6, 6> = (j.transpose() * &j).fixed_view::<6, 6>(0, 0).into_owned();
+        let g: SVector<f64, 6> = (j.transpose() * &r).fixed_view::<6, 1>(0, 0).into_owned();
         let mut improved = false;
         for _ in 0..10 {
             let mut a = jtj;
@@ -185,7 +190,8 @@ pub(crate) fn refine(
             match residuals(camera, &tn, p, px) {
                 Some(rn) if rn.norm_squared() < cost => {
                     let small = step.norm() < 1e-13;
-                    (t, r, cost) = (tn, rn, rn.norm_squared());
+                    cost = rn.norm_squared();
+                    (t, r) = (tn, rn);
                     mu = (mu * 0.1).max(1e-12);
                     improved = !small;
                     break;
@@ -206,7 +212,7 @@ pub(crate) fn estimate(
     camera: &PinholeCamera,
     p: &[[f64; 2]; 4],
     px: &[[f64; 2]; 4],
-) -> Option<(Isometry3<f64>, SVector<f64, 8>)> {
+) -> Option<(Isometry3<f64>, DVector<f64>)> {
     let und = px.map(|q| {
         let (x, y) = camera.undistort_pixel(&Point2::new(q[0], q[1]));
         [

@@ -20,11 +20,13 @@ mod objects;
 mod placement;
 mod plane_moments;
 mod render_check;
+mod report;
 mod scene;
 
 pub use error::PerceiveError;
 pub use identify::{BlobVerdict, PoseScore};
 pub use placement::Placement;
+pub use report::{MarkersReport, ObjectReport, SceneReport};
 pub use scene::{ObjectClass, Reason, Scene, SceneMarkers, SceneObject};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -76,9 +78,6 @@ pub struct PerceptionParams {
     pub tangled_area_factor: f64,
     /// Height to which obstacles are extruded.
     pub obstacle_height_m: f64,
-    /// Objects whose centre lies closer than this to a wall are "on the wall" (the reference
-    /// database has no entries there).
-    pub wall_margin_m: f64,
 }
 
 impl Default for PerceptionParams {
@@ -98,7 +97,6 @@ impl Default for PerceptionParams {
             min_object_area_m2: 2e-6,
             tangled_area_factor: 1.25,
             obstacle_height_m: 0.03,
-            wall_margin_m: 0.02,
         }
     }
 }
@@ -176,7 +174,9 @@ pub fn perceive(img: &Mono8Image, model: &PerceptionModel) -> Result<Scene, Perc
                 let labels: Vec<u32> = fit.markers.iter().map(|m| m.blob_label).collect();
                 let objects = perceive_objects(&seg, model, &fit.view, &labels);
                 let markers = SceneMarkers {
-                    centres_px: fit.markers.each_ref().map(|m| m.centre_px),
+                    centres_px: std::array::from_fn(|i| {
+                    fit.markers.iter().find(|m| m.index == i).map(|m| m.centre_px)
+                }),
                     homography: fit.homography,
                     rms_px: fit.rms_px,
                     view: fit.view,
@@ -266,12 +266,7 @@ pub fn perceive_objects(
         if area_m2 < params.min_object_area_m2 {
             continue;
         }
-        let centre = view.pixel_to_table(m.centre_px, 0.0);
-        let near_wall = centre.is_none_or(|c| {
-            c[0].abs() > 0.5 * model.inner_size_m[0] - params.wall_margin_m
-                || c[1].abs() > 0.5 * model.inner_size_m[1] - params.wall_margin_m
-        });
-        let (verdict, scores, holes_px) = if blob.cut || near_wall {
+        let (verdict, scores, holes_px) = if blob.cut {
             (
                 BlobVerdict::Rejected(Reason::OnWall),
                 Vec::new(),

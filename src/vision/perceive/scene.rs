@@ -18,8 +18,7 @@ pub enum Reason {
     NoMarkers,
     /// Larger than any single part: parts touching or lying on each other.
     Tangled,
-    /// Touching a wall or within the wall margin (the reference database has no entries
-    /// there), or cut by the image border.
+    /// Touching a wall (merged with its dark image), or cut by the image border.
     OnWall,
     /// No stable pose matches: a part not settled, leaning, or something unknown.
     NotSettled,
@@ -96,8 +95,9 @@ pub struct SceneObject {
 /// The four markers and the camera pose they fix.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneMarkers {
-    /// Sub-pixel centres, in the cell file's marker order.
-    pub centres_px: [[f64; 2]; 4],
+    /// Sub-pixel centres, in the cell file's marker order; `None` for the one marker that
+    /// may be covered (three fix the pose).
+    pub centres_px: [Option<[f64; 2]>; 4],
     /// Undistorted pixels to table-frame metres on the table plane.
     pub homography: Matrix3<f64>,
     /// Reprojection RMS of the marker centres.

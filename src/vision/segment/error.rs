@@ -16,6 +16,9 @@ pub enum SegmentError {
         expected: u64,
         got: usize,
     },
+    /// An image file (PNG or PGM) that cannot be decoded.
+    #[error("segment: not a readable PNG or PGM image: {0}")]
+    Decode(String),
     /// An image message whose pixels are not 8-bit single-channel.
     #[error("segment: image encoding {encoding:?} is not mono8 (8-bit single channel)")]
     Encoding { encoding: String },

@@ -77,6 +77,47 @@ impl Mono8Image {
         Mono8Image::new(width, height, pixels)
     }
 
+    /// Decodes a PNG or PGM file's bytes, which must hold an 8-bit greyscale image (a colour
+    /// or 16-bit image is refused with its colour type named, not converted: a camera
+    /// configured wrongly should be noticed). The header is checked against [`MAX_PIXELS`]
+    /// before any pixel is decoded.
+    pub fn decode(bytes: &[u8]) -> Result<Mono8Image, SegmentError> {
+        let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| SegmentError::Decode(e.to_string()))?;
+        if !matches!(
+            reader.format(),
+            Some(image::ImageFormat::Png | image::ImageFormat::Pnm)
+        ) {
+            return Err(SegmentError::Decode(match reader.format() {
+                Some(f) => format!("{f:?} files are not read, only PNG and PGM"),
+                None => "unknown file format (neither PNG nor PGM)".into(),
+            }));
+        }
+        let mut decoder = reader
+            .into_decoder()
+            .map_err(|e| SegmentError::Decode(e.to_string()))?;
+        use image::ImageDecoder;
+        let (width, height) = decoder.dimensions();
+        check_size(width, height, width as usize * height as usize)?;
+        let colour = decoder.color_type();
+        if colour != image::ColorType::L8 {
+            return Err(SegmentError::Encoding {
+                encoding: format!("{colour:?}"),
+            });
+        }
+        let mut limits = image::Limits::default();
+        limits.max_alloc = Some(MAX_PIXELS + 1024);
+        decoder
+            .set_limits(limits)
+            .map_err(|e| SegmentError::Decode(e.to_string()))?;
+        let mut pixels = vec![0u8; width as usize * height as usize];
+        decoder
+            .read_image(&mut pixels)
+            .map_err(|e| SegmentError::Decode(e.to_string()))?;
+        Mono8Image::new(width, height, pixels)
+    }
+
     pub fn width(&self) -> u32 {
         self.width
     }
