@@ -202,13 +202,19 @@ fn a_part_on_a_marker_leaves_three_and_a_dark_patch_on_another_none() {
     // three markers fix the pose exactly: it must still be the true one
     let three = fit(&pixels).expect("three markers fix the pose");
     assert_eq!(three.missing, vec![2]);
-    assert_eq!(three.markers.iter().map(|k| k.index).collect::<Vec<_>>(), vec![0, 1, 3]);
+    assert_eq!(
+        three.markers.iter().map(|k| k.index).collect::<Vec<_>>(),
+        vec![0, 1, 3]
+    );
     for p in [[0.0, 0.0, 0.0], [0.15, -0.1, 0.01], [-0.17, 0.12, 0.0]] {
         let (a, b) = (
             view.table_to_pixel(p).unwrap(),
             three.view.table_to_pixel(p).unwrap(),
         );
-        assert!((a[0] - b[0]).hypot(a[1] - b[1]) < 0.15, "{p:?}: {a:?} vs {b:?}");
+        assert!(
+            (a[0] - b[0]).hypot(a[1] - b[1]) < 0.15,
+            "{p:?}: {a:?} vs {b:?}"
+        );
     }
     // paint a dark patch over marker 0 as well (a hand, a rag)
     let cam = view.camera;
@@ -226,7 +232,10 @@ fn a_part_on_a_marker_leaves_three_and_a_dark_patch_on_another_none() {
         other => panic!("expected markers 0 and 2 missing, got {other:?}"),
     }
     let msg = fit(&pixels).unwrap_err().to_string();
-    assert!(msg.contains("marker 0") && msg.contains("near pixel ("), "{msg}");
+    assert!(
+        msg.contains("marker 0") && msg.contains("near pixel ("),
+        "{msg}"
+    );
 }
 
 #[test]

@@ -53,7 +53,10 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
     if let Some(d) = args.debug_dir {
         std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
     }
-    println!("seed {}, {} images of {} parts", args.seed, args.images, args.parts);
+    println!(
+        "seed {}, {} images of {} parts",
+        args.seed, args.images, args.parts
+    );
     let bar = super::progress::bar("evaluate-vision", args.images);
     let results: Mutex<Vec<(ImageScore, f64)>> = Mutex::new(Vec::with_capacity(args.images));
     let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
@@ -64,11 +67,13 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
             s.spawn(move || {
                 for index in (t..args.images).step_by(threads) {
                     let (image, labels) = sim.image_with_labels(args.seed, index as u64);
-                    let img = match Mono8Image::new(image.width_px, image.height_px, image.pixels)
-                    {
+                    let img = match Mono8Image::new(image.width_px, image.height_px, image.pixels) {
                         Ok(i) => i,
                         Err(e) => {
-                            failures.lock().unwrap_or_else(|p| p.into_inner()).push(format!("image {index}: {e}"));
+                            failures
+                                .lock()
+                                .unwrap_or_else(|p| p.into_inner())
+                                .push(format!("image {index}: {e}"));
                             continue;
                         }
                     };
@@ -76,7 +81,10 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
                     let scene = match perceive(&img, model) {
                         Ok(s) => s,
                         Err(e) => {
-                            failures.lock().unwrap_or_else(|p| p.into_inner()).push(format!("image {index}: {e}"));
+                            failures
+                                .lock()
+                                .unwrap_or_else(|p| p.into_inner())
+                                .push(format!("image {index}: {e}"));
                             continue;
                         }
                     };
@@ -87,10 +95,20 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
                     {
                         let view = scene.markers.as_ref().map_or(model.nominal, |m| m.view);
                         let poses: Vec<_> = model.db.poses.iter().map(|p| p.t_table_part).collect();
-                        let pic = perception_picture(&img, &scene, &view, model.renderer, model.mesh, &poses);
+                        let pic = perception_picture(
+                            &img,
+                            &scene,
+                            &view,
+                            model.renderer,
+                            model.mesh,
+                            &poses,
+                        );
                         let _ = pic.save(d.join(format!("debug_{index:04}.png")));
                     }
-                    results.lock().unwrap_or_else(|p| p.into_inner()).push((score, took));
+                    results
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .push((score, took));
                     bar.inc(1);
                 }
             });
@@ -105,7 +123,10 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
         total.add(s);
         times.push(*t);
         if s.false_identifications > 0 {
-            println!("image {}: {} false identification(s)", s.index, s.false_identifications);
+            println!(
+                "image {}: {} false identification(s)",
+                s.index, s.false_identifications
+            );
         }
     }
     total.finish();

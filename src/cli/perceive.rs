@@ -100,7 +100,8 @@ fn print_summary(image: &Path, scene: &pickcell::vision::perceive::Scene, took_s
             ObjectClass::Obstacle { .. } => println!(
                 "  #{:<3} obstacle: {} (centre at pixel {:.0}, {:.0})",
                 o.id,
-                o.reason.map_or_else(|| "unknown".to_string(), |r| r.to_string()),
+                o.reason
+                    .map_or_else(|| "unknown".to_string(), |r| r.to_string()),
                 o.centroid_px[0],
                 o.centroid_px[1]
             ),

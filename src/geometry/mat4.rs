@@ -23,4 +23,3 @@ pub fn iso_from_mat4(m: &Mat4) -> Option<Isometry3<f64>> {
     let t = nalgebra::Translation3::new(h[(0, 3)], h[(1, 3)], h[(2, 3)]);
     Some(Isometry3::from_parts(t, r.into()))
 }
-

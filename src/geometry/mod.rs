@@ -25,8 +25,8 @@
 mod error;
 mod hull;
 pub mod hull2d;
-pub mod mat4;
 mod mass;
+pub mod mat4;
 mod mesh;
 mod obj;
 mod quickhull;

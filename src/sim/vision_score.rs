@@ -47,6 +47,18 @@ pub struct PartOutcome {
     pub position_error_m: Option<f64>,
     pub yaw_error_rad: Option<f64>,
     pub rotation_error_rad: Option<f64>,
+    /// The deviation of a correct identification (what the per-pose maximum must admit).
+    pub deviation: Option<f64>,
+    pub edge_deviation_px: Option<f64>,
+    /// The holes' mismatch of a correct identification (over the tolerances).
+    pub hole_mismatch: Option<f64>,
+    /// For a part in a stable pose, the rendered deviation of its true pose in the object
+    /// that covers it, and the smallest of the other rendered poses whose holes agree (how far
+    /// apart the matcher saw the right and the nearest wrong pose).
+    pub true_pose_deviation: Option<f64>,
+    pub other_pose_deviation: Option<f64>,
+    /// The outline's mean offset of the true pose's render, pixels.
+    pub true_pose_edge_px: Option<f64>,
 }
 
 /// The outcome of every true part of one image, and the false identifications.
@@ -57,6 +69,19 @@ pub struct ImageScore {
     pub parts: Vec<PartOutcome>,
     /// Identified objects that match no true part within tolerance.
     pub false_identifications: usize,
+    /// Their stable poses and deviations.
+    pub false_poses: Vec<(usize, f64, f64, f64)>,
+}
+
+/// A correct identification's errors and match quality.
+#[derive(Debug, Clone, Copy)]
+struct Correct {
+    position_m: f64,
+    yaw_rad: f64,
+    rotation_rad: f64,
+    deviation: f64,
+    edge_px: f64,
+    holes: f64,
 }
 
 /// Scores `scene` against `truth`; `labels` is the truth's part label image (`1 + i` for
@@ -67,16 +92,22 @@ pub fn score_image(
     labels: &[u16],
     params: &ScoreParams,
 ) -> ImageScore {
-    let true_poses: Vec<Option<Isometry3<f64>>> =
-        truth.parts.iter().map(|p| iso_from_mat4(&p.t_base_part)).collect();
+    let true_poses: Vec<Option<Isometry3<f64>>> = truth
+        .parts
+        .iter()
+        .map(|p| iso_from_mat4(&p.t_base_part))
+        .collect();
     let n = truth.parts.len();
-    let mut correct: Vec<Option<(f64, f64, f64)>> = vec![None; n];
+    let mut correct: Vec<Option<Correct>> = vec![None; n];
     let mut false_ids = 0;
+    let mut false_poses = Vec::new();
     let mut false_of_part = vec![false; n];
     for o in &scene.objects {
         let ObjectClass::Identified {
             stable_pose,
             t_base_part,
+            deviation,
+            edge_deviation_px,
             ..
         } = &o.class
         else {
@@ -91,17 +122,34 @@ pub fn score_image(
                 let db = (b.1.translation.vector - t_base_part.translation.vector).norm();
                 da.total_cmp(&db)
             });
+        let holes = o
+            .scores
+            .iter()
+            .find(|s| s.pose == *stable_pose && s.rendered)
+            .map_or(f64::NAN, |s| s.hole_mismatch);
         let Some((i, t)) = nearest else {
             false_ids += 1;
+            false_poses.push((*stable_pose, *deviation, *edge_deviation_px, holes));
             continue;
         };
         let dp = (t.translation.vector - t_base_part.translation.vector).norm();
         let rot = t.rotation.rotation_to(&t_base_part.rotation).angle();
-        let same_pose = truth.parts[i].stable_pose == Some(*stable_pose);
+        // the truth names a stable pose only for settled parts; a touching part lying in a
+        // stable pose is judged by its place and orientation alone
+        let same_pose = truth.parts[i].stable_pose.is_none_or(|s| s == *stable_pose);
         if same_pose && dp <= params.position_m && rot <= params.rotation_rad {
-            correct[i] = Some((dp, yaw_error(&t.rotation, &t_base_part.rotation), rot));
+            let yaw = yaw_error(&t.rotation, &t_base_part.rotation);
+            correct[i] = Some(Correct {
+                position_m: dp,
+                yaw_rad: yaw,
+                rotation_rad: rot,
+                deviation: *deviation,
+                edge_px: *edge_deviation_px,
+                holes,
+            });
         } else {
             false_ids += 1;
+            false_poses.push((*stable_pose, *deviation, *edge_deviation_px, holes));
             false_of_part[i] = true;
         }
     }
@@ -112,7 +160,9 @@ pub fn score_image(
         let [u0, v0, u1, v1] = o.bbox_px.map(|x| x as usize);
         for v in v0..=v1 {
             for u in u0..=u1 {
-                let Some(&l) = labels.get(v * w + u) else { continue };
+                let Some(&l) = labels.get(v * w + u) else {
+                    continue;
+                };
                 let i = usize::from(l).wrapping_sub(1);
                 if i < n {
                     *covered[i].entry(o.id).or_default() += 1;
@@ -120,12 +170,37 @@ pub fn score_image(
             }
         }
     }
+    let cover = |i: usize| {
+        covered[i]
+            .iter()
+            .max_by_key(|(_, c)| **c)
+            .and_then(|(id, _)| scene.objects.get(*id))
+    };
     let parts = truth
         .parts
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let outcome = if let Some(_) = correct[i] {
+            let scores = cover(i).map(|o| o.scores.as_slice()).unwrap_or(&[]);
+            let rendered = |want: bool| {
+                scores
+                    .iter()
+                    .filter(|s| {
+                        s.rendered && s.holes_agree && (Some(s.pose) == p.stable_pose) == want
+                    })
+                    .map(|s| s.deviation)
+                    .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))))
+            };
+            let true_edge = scores
+                .iter()
+                .find(|s| s.rendered && Some(s.pose) == p.stable_pose)
+                .map(|s| s.edge_deviation_px);
+            let (true_dev, other_dev) = if p.stable_pose.is_some() {
+                (rendered(true), rendered(false))
+            } else {
+                (None, None)
+            };
+            let outcome = if correct[i].is_some() {
                 "identified".to_string()
             } else if false_of_part[i] {
                 "false".to_string()
@@ -147,9 +222,15 @@ pub fn score_image(
                 stable_pose: p.stable_pose,
                 near_wall: p.near_wall,
                 outcome,
-                position_error_m: correct[i].map(|c| c.0),
-                yaw_error_rad: correct[i].map(|c| c.1),
-                rotation_error_rad: correct[i].map(|c| c.2),
+                position_error_m: correct[i].map(|c| c.position_m),
+                yaw_error_rad: correct[i].map(|c| c.yaw_rad),
+                rotation_error_rad: correct[i].map(|c| c.rotation_rad),
+                deviation: correct[i].map(|c| c.deviation),
+                edge_deviation_px: correct[i].map(|c| c.edge_px),
+                hole_mismatch: correct[i].map(|c| c.holes),
+                true_pose_deviation: true_dev,
+                other_pose_deviation: other_dev,
+                true_pose_edge_px: true_edge,
             }
         })
         .collect();
@@ -158,6 +239,7 @@ pub fn score_image(
         markers_found: scene.markers.is_some(),
         parts,
         false_identifications: false_ids,
+        false_poses,
     }
 }
 
@@ -286,9 +368,8 @@ impl VisionScore {
     /// The summary table: the paper's Table IV vision rows, the requirements, the errors.
     pub fn table(&self) -> String {
         let pct = |n: usize, d: usize| 100.0 * n as f64 / d.max(1) as f64;
-        let row = |label: &str, n: usize| {
-            format!("{label:<56} {n:>7} {:>7.2} %\n", pct(n, self.parts))
-        };
+        let row =
+            |label: &str, n: usize| format!("{label:<56} {n:>7} {:>7.2} %\n", pct(n, self.parts));
         let out = |k: &str| self.by_outcome.get(k).copied().unwrap_or(0);
         let mut s = String::new();
         s.push_str(&format!(
@@ -301,9 +382,15 @@ impl VisionScore {
             "Unidentified objects: tangled or on wall",
             out("tangled") + out("on_wall") + out("merged"),
         ));
-        s.push_str(&row("  of which touching other parts", out("tangled") + out("merged")));
+        s.push_str(&row(
+            "  of which touching other parts",
+            out("tangled") + out("merged"),
+        ));
         s.push_str(&row("  of which on a wall", out("on_wall")));
-        s.push_str(&row("Unidentified objects: parts not settled", out("not_settled")));
+        s.push_str(&row(
+            "Unidentified objects: parts not settled",
+            out("not_settled"),
+        ));
         s.push_str(&row(
             "Unidentified objects: similar looking objects",
             out("similar_poses"),

@@ -80,18 +80,23 @@ impl PinholeCamera {
     pub fn undistort_pixel(&self, px: &Point2<f64>) -> (f64, f64) {
         let yd = (px.y - self.cy) / self.fy;
         let xd = (px.x - self.cx - self.skew * yd) / self.fx;
+        let [k1, k2, p1, p2, k3] = self.d;
         let (mut x, mut y) = (xd, yd);
         for _ in 0..UNDISTORT_ITERATIONS {
             let (fx, fy) = self.distort(x, y);
             let (ex, ey) = (fx - xd, fy - yd);
-            if ex.abs() < 1e-15 && ey.abs() < 1e-15 {
+            // 1e-13 of normalised coordinates is ~2e-10 px at any focal length in use
+            if ex.abs() < 1e-13 && ey.abs() < 1e-13 {
                 break;
             }
-            // numerical Jacobian of the distortion
-            let h = 1e-7;
-            let (ax, ay) = self.distort(x + h, y);
-            let (bx, by) = self.distort(x, y + h);
-            let (j11, j21, j12, j22) = ((ax - fx) / h, (ay - fy) / h, (bx - fx) / h, (by - fy) / h);
+            // the distortion's Jacobian, in closed form
+            let r2 = x * x + y * y;
+            let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+            let dradial = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2); // d radial / d r2
+            let j11 = radial + 2.0 * x * x * dradial + 2.0 * p1 * y + 6.0 * p2 * x;
+            let j12 = 2.0 * x * y * dradial + 2.0 * p1 * x + 2.0 * p2 * y;
+            let j21 = 2.0 * x * y * dradial + 2.0 * p1 * x + 2.0 * p2 * y;
+            let j22 = radial + 2.0 * y * y * dradial + 6.0 * p1 * y + 2.0 * p2 * x;
             let det = j11 * j22 - j12 * j21;
             if det.abs() < 1e-12 {
                 break;

@@ -319,10 +319,30 @@ impl Renderer {
     /// not with the frame: this is what makes thousands of reference silhouettes cheap.
     /// `None` when no pixel can see the part (behind the camera, out of view, bad input).
     pub fn render_part(&self, mesh: &TriMesh, t_camera_part: &Isometry3<f64>) -> Option<PartMask> {
+        self.render_alone(mesh, t_camera_part, false)
+    }
+
+    /// The pixels of [`Self::render_part`] for a closed mesh (the same hits), drawing only the
+    /// triangles wound towards the camera: about half the work. Depths are those of the
+    /// drawn side, so use this for silhouettes only.
+    pub fn render_silhouette(
+        &self,
+        mesh: &TriMesh,
+        t_camera_part: &Isometry3<f64>,
+    ) -> Option<PartMask> {
+        self.render_alone(mesh, t_camera_part, true)
+    }
+
+    fn render_alone(
+        &self,
+        mesh: &TriMesh,
+        t_camera_part: &Isometry3<f64>,
+        one_side: bool,
+    ) -> Option<PartMask> {
         let verts = raster::camera_vertices(mesh, t_camera_part)?;
         let mut tris = Vec::with_capacity(mesh.triangles.len());
         let mut b = [usize::MAX, 0, usize::MAX, 0];
-        raster::for_each_triangle(self, mesh, &verts, |t, c| {
+        raster::for_each_facing_triangle(self, mesh, &verts, one_side, |t, c| {
             raster::candidate_boxes(self, &c, |[u0, u1, v0, v1]| {
                 b = [b[0].min(u0), b[1].max(u1), b[2].min(v0), b[3].max(v1)];
             });

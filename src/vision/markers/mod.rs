@@ -142,9 +142,8 @@ pub fn find_markers(
             markers: missing,
         });
     }
-    let seen: Vec<(usize, detect::Detection)> = (0..4)
-        .filter_map(|i| found[i].map(|f| (i, f)))
-        .collect();
+    let seen: Vec<(usize, detect::Detection)> =
+        (0..4).filter_map(|i| found[i].map(|f| (i, f))).collect();
     for (a, (i, fi)) in seen.iter().enumerate() {
         for (j, fj) in &seen[a + 1..] {
             if fi.label == fj.label {
@@ -155,7 +154,10 @@ pub fn find_markers(
         }
     }
 
-    let pts: Vec<[f64; 2]> = seen.iter().map(|(i, _)| layout.centres_table_m[*i]).collect();
+    let pts: Vec<[f64; 2]> = seen
+        .iter()
+        .map(|(i, _)| layout.centres_table_m[*i])
+        .collect();
     let no_pose = || MarkerError::Degenerate {
         reason: "the marker centres fix no camera pose (collinear, or the table not in front)"
             .into(),
@@ -170,7 +172,9 @@ pub fn find_markers(
     } else {
         // three markers fix the pose exactly: start from the nominal mount, which is near
         // enough to pick the right solution, and check the result stays near it
-        pose::refine(cam, &t_nominal, &pts, &measured).ok_or_else(no_pose)?.0
+        pose::refine(cam, &t_nominal, &pts, &measured)
+            .ok_or_else(no_pose)?
+            .0
     };
     // perspective bias of the disc centroids under this pose, then the pose again
     let view0 = view_of(nominal, &t0);

@@ -47,10 +47,15 @@ pub struct PoseScore {
     /// XOR over the blob's area with the part rendered at `placement` by the actual camera
     /// (`entry_deviation` when it was not rendered).
     pub deviation: f64,
+    /// The XOR per outline pixel of the render: the outline's mean offset, pixels.
+    pub edge_deviation_px: f64,
     /// Whether the part was rendered at `placement` (the close contenders are).
     pub rendered: bool,
-    /// Whether the through-holes agree; `None` when the pose has none and none was seen.
+    /// Whether the through-holes agree (`hole_mismatch <= 1`).
     pub holes_agree: bool,
+    /// The largest difference of a hole's area or roundness over its tolerance (0 when no hole
+    /// of shape is seen; infinite when the holes do not pair).
+    pub hole_mismatch: f64,
     pub accepted: bool,
 }
 
@@ -61,6 +66,7 @@ pub enum BlobVerdict {
         pose: usize,
         placement: Placement,
         deviation: f64,
+        edge_deviation_px: f64,
     },
     Rejected(Reason),
 }
@@ -110,7 +116,7 @@ pub(crate) fn identify(
     let mut best: Vec<Option<(f64, usize)>> = vec![None; db.poses.len()];
     for id in db.candidates(&summary) {
         let e = &db.entries[id];
-        let dev = crate::vision::reference::deviation(&nominal, &e.silhouette);
+        let dev = coarse_deviation(&nominal, &e.silhouette);
         let slot = &mut best[usize::from(e.pose)];
         if slot.is_none_or(|(d, _)| dev < d) {
             *slot = Some((dev, id));
@@ -146,18 +152,22 @@ pub(crate) fn identify(
         if let Some(r) = check.refine(t, s.placement, mask, &m, h, yaw_fixed(s.pose)) {
             s.placement = r.placement;
             s.deviation = r.deviation;
+            s.edge_deviation_px = r.edge_deviation_px;
             s.rendered = true;
-            s.holes_agree = holes_match(
+            s.hole_mismatch = hole_mismatch(
                 params,
                 &obs_holes,
                 &r.mask.holes(params.min_hole_area_px / 2),
                 &views.actual,
                 h,
-            );
+            )
+            .unwrap_or(f64::INFINITY);
+            s.holes_agree = s.hole_mismatch <= 1.0;
             s.accepted = s.holes_agree
                 && r.deviation <= params.max_deviation_of(s.pose)
-                && r.last_step.0 <= params.converged_m
-                && r.last_step.1 <= params.converged_rad;
+                && r.edge_deviation_px <= params.max_edge_deviation_px
+                && r.residual.0 <= params.converged_m
+                && r.residual.1 <= params.converged_rad;
         }
     }
     // a compact silhouette does not fix its yaw: never report a part so
@@ -192,8 +202,24 @@ fn decide(scores: &[PoseScore], params: &PerceptionParams) -> BlobVerdict {
             pose: best.pose,
             placement: best.placement,
             deviation: best.deviation,
+            edge_deviation_px: best.edge_deviation_px,
         }
     }
+}
+
+/// The XOR of two silhouettes with their centroids aligned to the nearest pixel, over the
+/// first's area: one comparison per candidate (the database's own
+/// [`crate::vision::reference::deviation`] also tries the eight neighbouring shifts, which
+/// only the localisation that follows needs).
+fn coarse_deviation(a: &Silhouette, b: &Silhouette) -> f64 {
+    if a.area_px == 0 || b.area_px == 0 {
+        return 1.0;
+    }
+    let dx = i64::from(b.bbox.u0) + (a.centre_px[0] - b.centre_px[0]).round() as i64
+        - i64::from(a.bbox.u0);
+    let dy = i64::from(b.bbox.v0) + (a.centre_px[1] - b.centre_px[1]).round() as i64
+        - i64::from(a.bbox.v0);
+    f64::from(a.mask.xor_count(&b.mask, dx, dy)) / f64::from(a.area_px)
 }
 
 /// The blob resampled into the reference camera's image, as a silhouette there.
@@ -336,8 +362,10 @@ fn score_pose(
         placement,
         entry_deviation: deviation,
         deviation,
+        edge_deviation_px: f64::INFINITY,
         rendered: false,
         holes_agree,
+        hole_mismatch: 0.0,
         accepted: false,
     })
 }
@@ -463,31 +491,33 @@ fn yaw_search(
     if d <= b { (p, d) } else { (samples[k].1, b) }
 }
 
-/// Whether the through-holes seen in the blob (`obs`) are those of the part rendered where
-/// it was localised (`rendered`), both listed down to half the minimum hole area so that a hole
-/// just at the limit still pairs: each pairs with one within the position tolerance (on the
-/// plane at `h`), a hole of shape (not a sliver) must have the same area and roundness, and a
-/// hole of full size left unpaired on either side is a difference.
-fn holes_match(
+/// How far the through-holes seen in the blob (`obs`) are from those of the part rendered
+/// where it was localised (`rendered`), both listed down to half the minimum hole area so that
+/// a hole just at the limit still pairs: each pairs with one within the position tolerance
+/// (on the plane at `h`), and a hole of shape left unpaired on either side is a difference
+/// (`None`; a sliver may come and go with a fraction of a pixel). Paired holes of shape (not slivers) give the largest of their area
+/// and roundness differences over their tolerances: at most 1 when the holes agree.
+fn hole_mismatch(
     params: &PerceptionParams,
     obs: &[Moments],
     rendered: &[Moments],
     view: &TableView,
     h: f64,
-) -> bool {
+) -> Option<f64> {
     let min = params.min_hole_area_px as f64;
     let on_plane = |m: &Moments| PlaneMoments::of(m, view, h);
     let mut used = vec![false; obs.len()];
+    let mut worst = 0.0f64;
     for rh in rendered {
-        let Some(rp) = on_plane(rh) else { return false };
+        let rp = on_plane(rh)?;
         let found = obs.iter().enumerate().find_map(|(k, oh)| {
             let op = on_plane(oh)?;
             let d = (op.centre_m[0] - rp.centre_m[0]).hypot(op.centre_m[1] - rp.centre_m[1]);
             (!used[k] && d <= params.hole_position_tolerance_m).then_some((k, op))
         });
         let Some((k, op)) = found else {
-            if rh.area_px >= min {
-                return false;
+            if rh.area_px >= SHAPED_HOLE_FACTOR * min {
+                return None;
             }
             continue;
         };
@@ -496,11 +526,12 @@ fn holes_match(
         if rh.area_px.min(obs[k].area_px) < SHAPED_HOLE_FACTOR * min {
             continue;
         }
-        let area_ok = (op.area_m2 / rp.area_m2 - 1.0).abs() <= params.hole_area_tolerance;
-        let round_ok = (op.roundness() - rp.roundness()).abs() <= params.hole_roundness_tolerance;
-        if !(area_ok && round_ok) {
-            return false;
-        }
+        let area = (op.area_m2 / rp.area_m2 - 1.0).abs() / params.hole_area_tolerance;
+        let round = (op.roundness() - rp.roundness()).abs() / params.hole_roundness_tolerance;
+        worst = worst.max(area).max(round);
     }
-    obs.iter().zip(&used).all(|(o, u)| *u || o.area_px < min)
+    obs.iter()
+        .zip(&used)
+        .all(|(o, u)| *u || o.area_px < SHAPED_HOLE_FACTOR * min)
+        .then_some(worst)
 }

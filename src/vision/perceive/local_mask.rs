@@ -4,7 +4,7 @@
 //! masks) go through the same code, so both are measured alike.
 
 use crate::vision::reference::Silhouette;
-use crate::vision::segment::Run;
+use crate::vision::segment::{Mono8Image, Run};
 
 /// A binary raster whose pixel `(i, j)` is image pixel `(u0 + i, v0 + j)`.
 #[derive(Debug, Clone)]
@@ -53,6 +53,19 @@ impl Moments {
     }
 }
 
+/// A blob must be at least this much darker than its surroundings to be cut again.
+const MIN_CONTRAST: f64 = 20.0;
+const NEIGHBOURS_8: [(i64, i64); 8] = [
+    (-1, -1),
+    (0, -1),
+    (1, -1),
+    (-1, 0),
+    (1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
+
 /// Unset pixels that are not reachable from the border: a hole's id, or none.
 const OUTSIDE: u32 = u32::MAX;
 
@@ -83,6 +96,113 @@ impl LocalMask {
             v0,
             width,
             height,
+            set,
+        }
+    }
+
+    /// The blob cut again against its own surroundings: the backlight around it (the upper
+    /// quartile of the grey levels on a ring `ring_px` outside its box) and its own dark level
+    /// (the lower decile of its pixels) set a threshold halfway between, where a rendered
+    /// silhouette's edge lies (the ray through a pixel centre is the edge of half coverage);
+    /// the pixels at or below it that are 8-connected to the blob make the new mask. This
+    /// takes out the uneven backlight and exposure that a single global threshold leaves in
+    /// the outline. `None` when the surroundings are not brighter than the blob.
+    pub fn rethreshold(&self, img: &Mono8Image, ring_px: usize) -> Option<LocalMask> {
+        let (iw, ih) = (i64::from(img.width()), i64::from(img.height()));
+        let r = ring_px as i64;
+        let (u0, v0) = ((self.u0 - r).max(0), (self.v0 - r).max(0));
+        let u1 = (self.u0 + self.width as i64 + r).min(iw);
+        let v1 = (self.v0 + self.height as i64 + r).min(ih);
+        if u1 <= u0 || v1 <= v0 {
+            return None;
+        }
+        let px = |u: i64, v: i64| img.get(u as u32, v as u32).unwrap_or(0);
+        let mut ring: Vec<u8> = Vec::new();
+        for u in u0..u1 {
+            ring.push(px(u, v0));
+            ring.push(px(u, v1 - 1));
+        }
+        for v in v0..v1 {
+            ring.push(px(u0, v));
+            ring.push(px(u1 - 1, v));
+        }
+        let mut dark: Vec<u8> = self
+            .set
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| **s)
+            .map(|(k, _)| {
+                px(
+                    self.u0 + (k % self.width) as i64,
+                    self.v0 + (k / self.width) as i64,
+                )
+            })
+            .collect();
+        if ring.is_empty() || dark.is_empty() {
+            return None;
+        }
+        ring.sort_unstable();
+        dark.sort_unstable();
+        let b = f64::from(ring[ring.len() * 3 / 4]);
+        let d = f64::from(dark[dark.len() / 10]);
+        if b - d < MIN_CONTRAST {
+            return None;
+        }
+        let level = 0.5 * (b + d);
+        let (w, h) = ((u1 - u0) as usize, (v1 - v0) as usize);
+        let dark_at = |i: usize, j: usize| f64::from(px(u0 + i as i64, v0 + j as i64)) <= level;
+        let mut set = vec![false; w * h];
+        let mut stack: Vec<usize> = Vec::new();
+        for (k, s) in self.set.iter().enumerate() {
+            if !*s {
+                continue;
+            }
+            let (i, j) = (
+                self.u0 + (k % self.width) as i64 - u0,
+                self.v0 + (k / self.width) as i64 - v0,
+            );
+            let q = j as usize * w + i as usize;
+            if dark_at(i as usize, j as usize) && !set[q] {
+                set[q] = true;
+                stack.push(q);
+            }
+        }
+        while let Some(q) = stack.pop() {
+            let (i, j) = ((q % w) as i64, (q / w) as i64);
+            for (di, dj) in NEIGHBOURS_8 {
+                let (a, b) = (i + di, j + dj);
+                if a < 0 || b < 0 || a >= w as i64 || b >= h as i64 {
+                    continue;
+                }
+                let n = b as usize * w + a as usize;
+                if !set[n] && dark_at(a as usize, b as usize) {
+                    set[n] = true;
+                    stack.push(n);
+                }
+            }
+        }
+        Some(LocalMask {
+            u0,
+            v0,
+            width: w,
+            height: h,
+            set,
+        })
+    }
+
+    /// The same pixels with `pad` more unset pixels around.
+    pub fn padded(&self, pad: usize) -> LocalMask {
+        let (w, h) = (self.width + 2 * pad, self.height + 2 * pad);
+        let mut set = vec![false; w * h];
+        for j in 0..self.height {
+            let o = (j + pad) * w + pad;
+            set[o..o + self.width].copy_from_slice(&self.set[j * self.width..(j + 1) * self.width]);
+        }
+        LocalMask {
+            u0: self.u0 - pad as i64,
+            v0: self.v0 - pad as i64,
+            width: w,
+            height: h,
             set,
         }
     }

@@ -41,6 +41,9 @@ use crate::vision::segment::{Mono8Image, Segmentation, segment};
 use identify::Views;
 use local_mask::LocalMask;
 
+/// The ring around a blob's box whose grey levels give its local backlight, pixels.
+const RING_PX: usize = 6;
+
 /// The tunable limits of perception. The defaults are set from the simulated evaluation
 /// (`examples/vision_eval.rs`, see the README): the correct pose's deviation after
 /// localisation sits at the sub-pixel floor, well below these.
@@ -49,6 +52,9 @@ pub struct PerceptionParams {
     /// Largest XOR deviation (over the blob's area) of the localised silhouette for a pose
     /// to be accepted, per stable pose; poses beyond the list use the last value.
     pub max_deviation: Vec<f64>,
+    /// Largest mean offset of the outline (XOR pixels per outline pixel of the render): the
+    /// same for thin and wide silhouettes, where the XOR over the area is not.
+    pub max_edge_deviation_px: f64,
     /// Poses whose best centroid-aligned candidate deviates more are not localised at all.
     pub coarse_deviation: f64,
     /// A second pose within this deviation of the accepted one (holes agreeing) makes the
@@ -57,7 +63,8 @@ pub struct PerceptionParams {
     /// Poses whose entry-aligned deviation is within this of the best pose's are rendered
     /// and refined (the others cannot win).
     pub render_margin: f64,
-    /// The refinement must have converged to these last steps (metres, radians).
+    /// The refined silhouette's centroid and axis must agree with the blob's this well
+    /// (metres, radians).
     pub converged_m: f64,
     pub converged_rad: f64,
     /// Stable poses whose silhouette from above is less elongated than this (sqrt of the
@@ -83,12 +90,13 @@ pub struct PerceptionParams {
 impl Default for PerceptionParams {
     fn default() -> Self {
         PerceptionParams {
-            max_deviation: vec![0.08],
+            max_deviation: vec![0.05],
+            max_edge_deviation_px: 0.22,
             coarse_deviation: 0.45,
-            ambiguity_margin: 0.02,
+            ambiguity_margin: 0.012,
             render_margin: 0.05,
-            converged_m: 1e-4,
-            converged_rad: 3e-3,
+            converged_m: 5e-5,
+            converged_rad: 6e-3,
             min_pose_elongation: 1.6,
             min_hole_area_px: 12,
             hole_position_tolerance_m: 0.0015,
@@ -172,11 +180,14 @@ pub fn perceive(img: &Mono8Image, model: &PerceptionModel) -> Result<Scene, Perc
         match find_markers(img, &seg, &model.markers, &model.nominal) {
             Ok(fit) => {
                 let labels: Vec<u32> = fit.markers.iter().map(|m| m.blob_label).collect();
-                let objects = perceive_objects(&seg, model, &fit.view, &labels);
+                let objects = perceive_objects(img, &seg, model, &fit.view, &labels);
                 let markers = SceneMarkers {
                     centres_px: std::array::from_fn(|i| {
-                    fit.markers.iter().find(|m| m.index == i).map(|m| m.centre_px)
-                }),
+                        fit.markers
+                            .iter()
+                            .find(|m| m.index == i)
+                            .map(|m| m.centre_px)
+                    }),
                     homography: fit.homography,
                     rms_px: fit.rms_px,
                     view: fit.view,
@@ -234,6 +245,7 @@ fn unplaced_objects(seg: &Segmentation, model: &PerceptionModel) -> Vec<SceneObj
 /// Perceives the objects of a segmented image seen through `view` (the marker-fixed camera
 /// pose), leaving out the blobs `marker_labels`.
 pub fn perceive_objects(
+    img: &Mono8Image,
     seg: &Segmentation,
     model: &PerceptionModel,
     view: &TableView,
@@ -279,13 +291,19 @@ pub fn perceive_objects(
                 Vec::new(),
             )
         } else {
-            identify::identify(db, &views, params, &check, &mask)
+            // the outline against the local backlight; the mask stays 1 px clear of its box
+            let local = mask
+                .rethreshold(img, RING_PX)
+                .map(|l| l.padded(1))
+                .unwrap_or_else(|| mask.clone());
+            identify::identify(db, &views, params, &check, &local)
         };
         let (class, reason) = match verdict {
             BlobVerdict::Identified {
                 pose,
                 placement,
                 deviation,
+                edge_deviation_px,
             } => {
                 let place = Isometry3::from_parts(
                     Translation3::new(placement.x_m, placement.y_m, 0.0),
@@ -298,6 +316,7 @@ pub fn perceive_objects(
                         placement,
                         t_base_part,
                         deviation,
+                        edge_deviation_px,
                     },
                     None,
                 )

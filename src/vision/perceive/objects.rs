@@ -138,7 +138,7 @@ fn label_runs(runs: &[(Run, bool)], height: u32) -> Vec<TableBlob> {
     }
     let mut index = vec![usize::MAX; n];
     let mut out: Vec<TableBlob> = Vec::new();
-    for i in 0..n {
+    for (i, &(r, cut)) in runs.iter().enumerate() {
         let root = find(&mut parent, i);
         if index[root] == usize::MAX {
             index[root] = out.len();
@@ -149,7 +149,6 @@ fn label_runs(runs: &[(Run, bool)], height: u32) -> Vec<TableBlob> {
                 cut: false,
             });
         }
-        let (r, cut) = runs[i];
         let b = &mut out[index[root]];
         b.runs.push(r);
         b.area_px += u64::from(r.u1 - r.u0);

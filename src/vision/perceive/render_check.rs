@@ -17,11 +17,12 @@ use crate::geometry::TriMesh;
 use crate::vision::TableView;
 use crate::vision::render::Renderer;
 
-/// Moment-matching iterations (each one render).
-const REFINE_ITERATIONS: usize = 3;
-/// Stop refining once the place moves less than this (metres, radians).
-const CONVERGED_M: f64 = 2e-6;
-const CONVERGED_RAD: f64 = 2e-5;
+/// Moment-matching iterations at most (each one render).
+const REFINE_ITERATIONS: usize = 5;
+/// Stop refining once the moments agree this well (metres, radians): a tenth of the
+/// localisation requirement, and about the noise of a binary silhouette's axis.
+const CONVERGED_M: f64 = 2e-5;
+const CONVERGED_RAD: f64 = 1.5e-3;
 
 /// Renders the part as the actual camera sees it.
 pub(crate) struct RenderCheck<'a> {
@@ -36,8 +37,13 @@ pub(crate) struct Refined {
     pub placement: Placement,
     /// XOR of rendered and observed pixels over the observed area.
     pub deviation: f64,
-    /// The last correction applied (metres, radians): large means not converged.
-    pub last_step: (f64, f64),
+    /// XOR pixels per outline pixel of the render: the mean offset of the outline in pixels,
+    /// which (unlike the XOR over the area) does not grow for thin silhouettes, whose
+    /// outline is long for their area.
+    pub edge_deviation_px: f64,
+    /// How far the rendered silhouette's centroid (metres) and axis (radians) still are from
+    /// the blob's at `placement`: large means the refinement did not converge.
+    pub residual: (f64, f64),
     /// The silhouette rendered at `placement`.
     pub mask: LocalMask,
 }
@@ -50,7 +56,7 @@ impl RenderCheck<'_> {
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), p.yaw_rad),
         );
         let t_camera_part = self.view.t_table_camera.inverse() * place * t_table_part;
-        let m = self.renderer.render_part(self.mesh, &t_camera_part)?;
+        let m = self.renderer.render_silhouette(self.mesh, &t_camera_part)?;
         Some(LocalMask {
             u0: i64::from(m.u0),
             v0: i64::from(m.v0),
@@ -74,40 +80,72 @@ impl RenderCheck<'_> {
     ) -> Option<Refined> {
         let target = PlaneMoments::of(obs, &self.view, height_m)?;
         let mut p = start;
-        let mut last_step = (f64::INFINITY, f64::INFINITY);
-        let mut rendered = self.render(t_table_part, &p)?;
+        let mut best: Option<(f64, Placement, (f64, f64), LocalMask)> = None;
+        let mut previous: Option<f64> = None;
         for _ in 0..REFINE_ITERATIONS {
+            let rendered = self.render(t_table_part, &p)?;
             let r = PlaneMoments::of(&rendered.moments()?, &self.view, height_m)?;
-            let dyaw = if fix_yaw {
+            let axis = if fix_yaw {
                 axis_difference_rad(target.axis_angle_rad(), r.axis_angle_rad())
             } else {
                 0.0
             };
+            let centre =
+                (target.centre_m[0] - r.centre_m[0]).hypot(target.centre_m[1] - r.centre_m[1]);
+            let residual = (centre, axis.abs());
+            // a millimetre of centroid weighs like a degree of axis
+            let cost = centre / 1e-3 + axis.abs() / 1f64.to_radians();
+            let done = centre < CONVERGED_M && axis.abs() < CONVERGED_RAD;
+            if best.as_ref().is_none_or(|b| cost < b.0) {
+                best = Some((cost, p, residual, rendered));
+            }
+            if done {
+                break;
+            }
+            // the axis turns with the yaw at a rate near 1; the binary silhouettes' moments are
+            // noisy at the 1e-3 rad level, so a step that overshot (the residual changed sign)
+            // is halved next time instead of oscillating
+            let overshot = previous.is_some_and(|a0| a0 * axis < 0.0);
+            let dyaw = if overshot { 0.5 * axis } else { axis };
+            previous = Some(axis);
             // turning about the part's origin carries the rendered centroid along
             let turned = Placement {
                 yaw_rad: p.yaw_rad + dyaw,
                 ..p
             };
             let c = p.carry(&turned, r.centre_m);
-            let (dx, dy) = (target.centre_m[0] - c[0], target.centre_m[1] - c[1]);
             p = Placement {
-                x_m: p.x_m + dx,
-                y_m: p.y_m + dy,
+                x_m: p.x_m + target.centre_m[0] - c[0],
+                y_m: p.y_m + target.centre_m[1] - c[1],
                 yaw_rad: p.yaw_rad + dyaw,
             };
-            last_step = (dx.hypot(dy), dyaw.abs());
-            rendered = self.render(t_table_part, &p)?;
-            if last_step.0 < CONVERGED_M && last_step.1 < CONVERGED_RAD {
-                break;
-            }
         }
+        let (_, placement, residual, mask) = best?;
+        let xor = xor_count(obs_mask, &mask);
         Some(Refined {
-            placement: p,
-            deviation: xor_count(obs_mask, &rendered) as f64 / obs.area_px.max(1.0),
-            last_step,
-            mask: rendered,
+            placement,
+            deviation: xor as f64 / obs.area_px.max(1.0),
+            edge_deviation_px: xor as f64 / outline_pixels(&mask).max(1) as f64,
+            residual,
+            mask,
         })
     }
+}
+
+/// Set pixels with an unset 4-neighbour: the outline's length in pixels, near enough.
+pub(crate) fn outline_pixels(m: &LocalMask) -> u64 {
+    let mut n = 0;
+    for j in 0..m.height as i64 {
+        for i in 0..m.width as i64 {
+            let (u, v) = (m.u0 + i, m.v0 + j);
+            if m.get(u, v)
+                && !(m.get(u - 1, v) && m.get(u + 1, v) && m.get(u, v - 1) && m.get(u, v + 1))
+            {
+                n += 1;
+            }
+        }
+    }
+    n
 }
 
 /// Pixels set in exactly one of the two masks (both in image coordinates).
@@ -119,9 +157,7 @@ pub(crate) fn xor_count(a: &LocalMask, b: &LocalMask) -> u64 {
     let mut n = 0;
     for v in v0..v1 {
         for u in u0..u1 {
-            if a.get(u, v) != b.get(u, v) {
-                n += 1;
-            }
+            n += u64::from(a.get(u, v) != b.get(u, v));
         }
     }
     n

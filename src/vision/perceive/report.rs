@@ -124,8 +124,7 @@ impl SceneReport {
                             outline_table_m
                                 .iter()
                                 .map(|p| {
-                                    let q = t_base_table
-                                        * nalgebra::Point3::new(p[0], p[1], 0.0);
+                                    let q = t_base_table * nalgebra::Point3::new(p[0], p[1], 0.0);
                                     [q.x, q.y, q.z]
                                 })
                                 .collect(),

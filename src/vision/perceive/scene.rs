@@ -65,6 +65,8 @@ pub enum ObjectClass {
         t_base_part: Isometry3<f64>,
         /// The XOR deviation left after localisation (over the blob's area).
         deviation: f64,
+        /// The XOR per outline pixel: the outline's mean offset, pixels.
+        edge_deviation_px: f64,
     },
     Obstacle {
         /// Convex outline on the table (table frame, metres, counter-clockwise), covering

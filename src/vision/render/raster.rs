@@ -72,21 +72,35 @@ pub(super) fn for_each_triangle(
     r: &Renderer,
     mesh: &TriMesh,
     verts: &[Point3<f64>],
+    f: impl FnMut(Tri, Candidates),
+) {
+    for_each_facing_triangle(r, mesh, verts, false, f);
+}
+
+/// As [`for_each_triangle`]; with `one_side`, only the triangles whose winding faces the
+/// camera. Every ray that meets a closed mesh crosses it once each way, so those alone give
+/// the same silhouette whichever way the mesh is wound, for half the work.
+pub(super) fn for_each_facing_triangle(
+    r: &Renderer,
+    mesh: &TriMesh,
+    verts: &[Point3<f64>],
+    one_side: bool,
     mut f: impl FnMut(Tri, Candidates),
 ) {
+    let vertex = |i: u32| {
+        verts
+            .get(i as usize)
+            .copied()
+            .filter(|v| v.iter().all(|c| c.is_finite()))
+    };
     for tri in &mesh.triangles {
-        let Some(p) = tri
-            .iter()
-            .map(|&i| {
-                verts
-                    .get(i as usize)
-                    .copied()
-                    .filter(|v| v.iter().all(|c| c.is_finite()))
-            })
-            .collect::<Option<Vec<_>>>()
-        else {
+        let (Some(a), Some(b), Some(c)) = (vertex(tri[0]), vertex(tri[1]), vertex(tri[2])) else {
             continue;
         };
+        if one_side && (b - a).cross(&(c - a)).dot(&a.coords) > 0.0 {
+            continue;
+        }
+        let p = [a, b, c];
         let (poly, n) = clip_near(&[p[0], p[1], p[2]]);
         for k in 1..n.saturating_sub(1) {
             if let Some((t, c)) = prepare(r, &poly[0], &poly[k], &poly[k + 1]) {
