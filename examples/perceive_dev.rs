@@ -23,7 +23,7 @@ fn main() {
         );
         for s in &o.scores {
             println!(
-                "    pose {} coarse {:.3} entry {:.3} dev {:.4} edge {:.3} holes {} {:.2} rendered {} acc {} at ({:.2},{:.2}) mm {:.2} deg",
+                "    pose {} coarse {:.3} entry {:.3} dev {:.4} edge {:.3} holes {} {:.2} rendered {} acc {} res {:.1e} {:.1e} at ({:.2},{:.2}) mm {:.2} deg",
                 s.pose,
                 s.coarse_deviation,
                 s.entry_deviation,
@@ -33,6 +33,8 @@ fn main() {
                 s.hole_mismatch,
                 s.rendered,
                 s.accepted,
+                s.residual.0,
+                s.residual.1,
                 s.placement.x_m * 1e3,
                 s.placement.y_m * 1e3,
                 s.placement.yaw_rad.to_degrees()

@@ -49,6 +49,8 @@ pub struct PoseScore {
     pub deviation: f64,
     /// The XOR per outline pixel of the render: the outline's mean offset, pixels.
     pub edge_deviation_px: f64,
+    /// How far the render's centroid (metres) and axis (radians) are from the blob's.
+    pub residual: (f64, f64),
     /// Whether the part was rendered at `placement` (the close contenders are).
     pub rendered: bool,
     /// Whether the through-holes agree (`hole_mismatch <= 1`).
@@ -149,10 +151,19 @@ pub(crate) fn identify(
         }
         let h = db.poses[s.pose].features.outline_height_m;
         let t = &db.poses[s.pose].t_table_part;
-        if let Some(r) = check.refine(t, s.placement, mask, &m, h, yaw_fixed(s.pose)) {
+        if let Some(r) = check.refine(
+            t,
+            s.placement,
+            mask,
+            &m,
+            h,
+            yaw_fixed(s.pose),
+            (params.converged_m, params.converged_rad),
+        ) {
             s.placement = r.placement;
             s.deviation = r.deviation;
             s.edge_deviation_px = r.edge_deviation_px;
+            s.residual = r.residual;
             s.rendered = true;
             s.hole_mismatch = hole_mismatch(
                 params,
@@ -363,6 +374,7 @@ fn score_pose(
         entry_deviation: deviation,
         deviation,
         edge_deviation_px: f64::INFINITY,
+        residual: (f64::INFINITY, f64::INFINITY),
         rendered: false,
         holes_agree,
         hole_mismatch: 0.0,

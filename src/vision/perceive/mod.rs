@@ -93,7 +93,7 @@ impl Default for PerceptionParams {
             max_deviation: vec![0.05],
             max_edge_deviation_px: 0.22,
             coarse_deviation: 0.45,
-            ambiguity_margin: 0.012,
+            ambiguity_margin: 0.008,
             render_margin: 0.05,
             converged_m: 5e-5,
             converged_rad: 6e-3,

@@ -19,10 +19,8 @@ use crate::vision::render::Renderer;
 
 /// Moment-matching iterations at most (each one render).
 const REFINE_ITERATIONS: usize = 5;
-/// Stop refining once the moments agree this well (metres, radians): a tenth of the
-/// localisation requirement, and about the noise of a binary silhouette's axis.
-const CONVERGED_M: f64 = 2e-5;
-const CONVERGED_RAD: f64 = 1.5e-3;
+/// Stop refining once the moments agree within this fraction of the accepted residual.
+const CONVERGED_FRACTION: f64 = 0.3;
 
 /// Renders the part as the actual camera sees it.
 pub(crate) struct RenderCheck<'a> {
@@ -68,7 +66,8 @@ impl RenderCheck<'_> {
 
     /// Moves `start` until the rendered silhouette's centroid and principal axis (on the
     /// plane at `height_m`) are the blob's; the yaw only when `fix_yaw` (an elongated
-    /// silhouette). `None` when the part cannot be rendered there.
+    /// silhouette). Returns the iterate with the smallest residual relative to `tolerance`
+    /// (metres, radians). `None` when the part cannot be rendered there.
     pub fn refine(
         &self,
         t_table_part: &Isometry3<f64>,
@@ -77,6 +76,7 @@ impl RenderCheck<'_> {
         obs: &Moments,
         height_m: f64,
         fix_yaw: bool,
+        tolerance: (f64, f64),
     ) -> Option<Refined> {
         let target = PlaneMoments::of(obs, &self.view, height_m)?;
         let mut p = start;
@@ -93,9 +93,9 @@ impl RenderCheck<'_> {
             let centre =
                 (target.centre_m[0] - r.centre_m[0]).hypot(target.centre_m[1] - r.centre_m[1]);
             let residual = (centre, axis.abs());
-            // a millimetre of centroid weighs like a degree of axis
-            let cost = centre / 1e-3 + axis.abs() / 1f64.to_radians();
-            let done = centre < CONVERGED_M && axis.abs() < CONVERGED_RAD;
+            // the residual in units of what is accepted
+            let cost = (centre / tolerance.0).max(axis.abs() / tolerance.1);
+            let done = cost < CONVERGED_FRACTION;
             if best.as_ref().is_none_or(|b| cost < b.0) {
                 best = Some((cost, p, residual, rendered));
             }
