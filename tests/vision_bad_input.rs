@@ -337,7 +337,7 @@ fn decode_never_panics_on_random_pnm_headers() {
         "x",
         "",
     ];
-    let mut number = |rng: &mut ChaCha8Rng| -> String {
+    let number = |rng: &mut ChaCha8Rng| -> String {
         if rng.random_bool(0.5) {
             numbers[rng.random_range(0..numbers.len())].to_owned()
         } else {
@@ -631,9 +631,8 @@ fn from_message_unpads_rows_and_refuses_what_does_not_fit() {
         Mono8Image::from_message("mono8", u32::MAX, u32::MAX, u32::MAX, &[0; 16]),
         Err(SegmentError::StepMismatch { .. })
     ));
-    // within the step check but over the pixel bound: 20000 x 10000 at step 20001 is 200 MB
-    // of message; the pixel bound must trip before anything is copied (a zero-length slice
-    // cannot fake the length, so check the bound through from_slice's ordering instead)
+    // over the pixel bound: refused as too large before the length is looked at (a
+    // consistent message that large would be 200 MB, too much to build in a test)
     assert!(matches!(
         Mono8Image::from_slice(20_000, 10_000, &[]),
         Err(SegmentError::TooLarge { .. })
@@ -906,4 +905,80 @@ fn json_reports_of_bad_scenes_serialise() {
     let scene = perceive(&paint(img, &[cover(0), cover(1)]), &model()).unwrap();
     let json = serde_json::to_string(&SceneReport::new(&scene, &cell().t_base_table)).unwrap();
     assert!(json.contains("\"no_markers\""), "{json}");
+}
+
+/// A frame's grey level at `(u, v)`.
+type Pattern = Box<dyn Fn(usize, usize) -> u8>;
+
+#[test]
+fn pathological_patterns_never_panic() {
+    let (w, h) = camera_size();
+    let (wu, hu) = (w as usize, h as usize);
+    let model = model();
+    let patterns: Vec<(&str, Pattern)> = vec![
+        (
+            "checkerboard",
+            Box::new(|u, v| if (u + v) % 2 == 0 { 20 } else { 230 }),
+        ),
+        (
+            "isolated specks",
+            Box::new(|u, v| if u % 2 == 0 && v % 2 == 0 { 20 } else { 230 }),
+        ),
+        (
+            "one-pixel columns",
+            Box::new(|u, _| if u % 2 == 0 { 20 } else { 230 }),
+        ),
+        (
+            "one-pixel rows",
+            Box::new(|_, v| if v % 3 == 0 { 20 } else { 230 }),
+        ),
+        (
+            "horizontal ramp",
+            Box::new(move |u, _| (u * 255 / wu) as u8),
+        ),
+        ("vertical ramp", Box::new(move |_, v| (v * 255 / hu) as u8)),
+        (
+            "dark disc over the middle",
+            Box::new(move |u, v| {
+                let (du, dv) = (u as f64 - wu as f64 / 2.0, v as f64 - hu as f64 / 2.0);
+                if du.hypot(dv) < 700.0 { 15 } else { 235 }
+            }),
+        ),
+        (
+            "dark border",
+            Box::new(move |u, v| {
+                if u < 3 || v < 3 || u + 3 >= wu || v + 3 >= hu {
+                    0
+                } else {
+                    240
+                }
+            }),
+        ),
+        (
+            "two levels only",
+            Box::new(|u, v| if (u / 64 + v / 64) % 2 == 0 { 100 } else { 101 }),
+        ),
+    ];
+    for (name, f) in patterns {
+        let px: Vec<u8> = (0..hu)
+            .flat_map(|v| (0..wu).map(move |u| (u, v)))
+            .map(|(u, v)| f(u, v))
+            .collect();
+        let img = Mono8Image::new(w, h, px).unwrap();
+        let t = std::time::Instant::now();
+        let r = perceive(&img, &model);
+        eprintln!(
+            "{name}: {:?} in {:.2} s",
+            r.as_ref()
+                .map(|s| (s.objects.len(), s.markers_error.clone())),
+            t.elapsed().as_secs_f64()
+        );
+        match r {
+            Ok(scene) => {
+                check_scene(&scene);
+                report_serialises(&scene);
+            }
+            Err(e) => assert!(!e.to_string().is_empty()),
+        }
+    }
 }
