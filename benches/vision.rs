@@ -167,5 +167,61 @@ fn bench_markers(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_segment, bench_markers);
+/// The whole of paper 6.1 on one image: `perceive` (threshold, labelling, markers and pose,
+/// objects cut to the table, database lookup, matching, localisation refined against renders),
+/// on seeded simulated light-table images of 10 parts (`sim::light_table`, seed 1). With the
+/// default cell's bundle (`default_cell.bundle` here, or `$PICKCELL_BUNDLE`, made by
+/// `pickcell precompute`), its reference database; without one (a clean clone, or
+/// `cargo test --all-targets`), a coarse database built on the spot, which exercises the same
+/// code but is not the configuration to quote.
+fn bench_perceive(c: &mut Criterion) {
+    use pickcell::precompute::CellBundle;
+    use pickcell::sim::light_table::{LightTableSim, SimParams};
+    use pickcell::vision::perceive::{PerceptionModel, PerceptionParams, perceive};
+    use pickcell::vision::reference::{ReferenceDb, cell_inputs, cell_stable_poses};
+    use pickcell::vision::render::Renderer;
+
+    let cell = pickcell::cell::Cell::default_cell().expect("default cell");
+    let renderer = Renderer::new(&pickcell::vision::PinholeCamera::from_spec(&cell.file.camera));
+    let path = std::env::var_os("PICKCELL_BUNDLE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("default_cell.bundle"));
+    let db = match CellBundle::read(&path, &cell.digest) {
+        Ok(b) => b.content.reference,
+        Err(e) => {
+            println!("no current bundle ({e}): a coarse reference database (80 mm, 6 deg)");
+            let spec = pickcell::config::schema::ReferenceDbSpec {
+                position_step_mm: 80.0,
+                yaw_step_deg: 6.0,
+                ..cell.file.reference_db.clone()
+            };
+            let poses = cell_stable_poses(&cell).expect("stable poses");
+            ReferenceDb::build(&cell_inputs(&cell, &renderer, &poses), &spec, |_, _| {})
+                .expect("reference database")
+        }
+    };
+    let params = PerceptionParams::default();
+    let model = PerceptionModel::new(&cell, &db, &renderer, &params);
+    let sim = LightTableSim::new(&cell, SimParams::default()).expect("simulator");
+    let images: Vec<Mono8Image> = (0..4)
+        .map(|i| {
+            let s = sim.image(1, i);
+            Mono8Image::new(s.width_px, s.height_px, s.pixels).expect("image size")
+        })
+        .collect();
+    let mut group = c.benchmark_group("vision_perceive");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(8));
+    let mut k = 0;
+    group.bench_function("perceive", |b| {
+        b.iter(|| {
+            k = (k + 1) % images.len();
+            black_box(perceive(black_box(&images[k]), &model).expect("perceive"))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_segment, bench_markers, bench_perceive);
 criterion_main!(benches);

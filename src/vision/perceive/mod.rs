@@ -83,6 +83,8 @@ pub struct PerceptionParams {
     pub min_object_area_m2: f64,
     /// A blob larger than this factor times the largest single-part silhouette is tangled.
     pub tangled_area_factor: f64,
+    /// A blob with another this close (on the table plane) may rest on it: tangled.
+    pub touching_gap_m: f64,
     /// Height to which obstacles are extruded.
     pub obstacle_height_m: f64,
 }
@@ -104,6 +106,7 @@ impl Default for PerceptionParams {
             hole_roundness_tolerance: 0.04,
             min_object_area_m2: 2e-6,
             tangled_area_factor: 1.25,
+            touching_gap_m: 0.0005,
             obstacle_height_m: 0.03,
         }
     }
@@ -209,6 +212,13 @@ pub fn perceive(img: &Mono8Image, model: &PerceptionModel) -> Result<Scene, Perc
     })
 }
 
+/// `gap_m` on the table in pixels of `view` at the table's centre (at least one).
+fn touching_gap_px(view: &TableView, gap_m: f64) -> u32 {
+    let scale = view.table_to_pixel([0.0, 0.0, 0.0]).zip(view.table_to_pixel([0.01, 0.0, 0.0]));
+    let px_per_m = scale.map_or(0.0, |(a, b)| (b[0] - a[0]).hypot(b[1] - a[1]) / 0.01);
+    ((gap_m * px_per_m).round() as u32).clamp(1, 64)
+}
+
 /// Without markers: every blob on the nominal table area is an obstacle, placed through the
 /// nominal camera pose.
 fn unplaced_objects(seg: &Segmentation, model: &PerceptionModel) -> Vec<SceneObject> {
@@ -270,8 +280,10 @@ pub fn perceive_objects(
         .iter()
         .map(|p| p.features.area_m2)
         .fold(0.0, f64::max);
+    let gap_px = touching_gap_px(view, model.params.touching_gap_m);
+    let blobs = objects::table_blobs(seg, view, model.inner_size_m, marker_labels);
     let mut out = Vec::new();
-    for blob in objects::table_blobs(seg, view, model.inner_size_m, marker_labels) {
+    for (i, blob) in blobs.iter().enumerate() {
         let mask = LocalMask::from_runs(blob.runs.iter(), blob.bbox, 1);
         let Some(m) = mask.moments() else { continue };
         let area_m2 = plane_moments::PlaneMoments::of(&m, view, 0.0).map_or(0.0, |p| p.area_m2);
@@ -284,7 +296,9 @@ pub fn perceive_objects(
                 Vec::new(),
                 Vec::new(),
             )
-        } else if area_m2 > params.tangled_area_factor * largest_part_m2 {
+        } else if area_m2 > params.tangled_area_factor * largest_part_m2
+            || objects::near_another(&blobs, i, gap_px)
+        {
             (
                 BlobVerdict::Rejected(Reason::Tangled),
                 Vec::new(),

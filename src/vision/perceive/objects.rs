@@ -56,6 +56,72 @@ pub(crate) fn table_blobs(
     label_runs(&clipped, seg.height)
 }
 
+/// Whether another blob comes within `gap_px` empty pixels of blob `i` (along a row, a column
+/// or a diagonal): a part that close to another may rest on it, so its silhouette is not a
+/// settled part's.
+pub(crate) fn near_another(blobs: &[TableBlob], i: usize, gap_px: u32) -> bool {
+    let reach = gap_px as usize + 1;
+    let g = reach as i64;
+    let b = blobs[i].bbox.map(i64::from);
+    let win = [b[0] - g, b[1] - g, b[2] + g, b[3] + g];
+    let (w, h) = ((win[2] - win[0] + 1) as usize, (win[3] - win[1] + 1) as usize);
+    let mut other = vec![false; w * h];
+    let mut any = false;
+    for (j, o) in blobs.iter().enumerate() {
+        let ob = o.bbox.map(i64::from);
+        if j == i || ob[0] > win[2] || ob[2] < win[0] || ob[1] > win[3] || ob[3] < win[1] {
+            continue;
+        }
+        for r in &o.runs {
+            let v = i64::from(r.v);
+            if v < win[1] || v > win[3] {
+                continue;
+            }
+            let (u0, u1) = (i64::from(r.u0).max(win[0]), (i64::from(r.u1) - 1).min(win[2]));
+            if u0 > u1 {
+                continue;
+            }
+            let row = (v - win[1]) as usize * w;
+            other[row + (u0 - win[0]) as usize..=row + (u1 - win[0]) as usize].fill(true);
+            any = true;
+        }
+    }
+    if !any {
+        return false;
+    }
+    // dilate by the gap: along rows, then along columns
+    let dilate = |src: &[bool], len: usize, stride: usize, count: usize, out: &mut [bool]| {
+        for line in 0..count {
+            let at = |k: usize| line * if stride == 1 { len } else { 1 } + k * stride;
+            let mut last: Option<usize> = None;
+            let mut next_set: Vec<Option<usize>> = vec![None; len];
+            let mut nx = None;
+            for k in (0..len).rev() {
+                if src[at(k)] {
+                    nx = Some(k);
+                }
+                next_set[k] = nx;
+            }
+            for k in 0..len {
+                if src[at(k)] {
+                    last = Some(k);
+                }
+                let near_prev = last.is_some_and(|l| k - l <= reach);
+                let near_next = next_set[k].is_some_and(|n| n - k <= reach);
+                out[at(k)] = near_prev || near_next;
+            }
+        }
+    };
+    let mut rows = vec![false; w * h];
+    dilate(&other, w, 1, h, &mut rows);
+    let mut both = vec![false; w * h];
+    dilate(&rows, h, w, w, &mut both);
+    blobs[i].runs.iter().any(|r| {
+        let row = (i64::from(r.v) - win[1]) as usize * w;
+        (r.u0..r.u1).any(|u| both[row + (i64::from(u) - win[0]) as usize])
+    })
+}
+
 /// For every image row, the columns `[lo, hi)` whose pixel centres see the inner floor.
 fn row_spans(view: &TableView, inner_size_m: [f64; 2], w: u32, h: u32) -> Vec<Option<(u32, u32)>> {
     let (hx, hy) = (
@@ -203,6 +269,25 @@ mod tests {
             },
             false,
         )
+    }
+
+    #[test]
+    fn a_blob_two_pixels_from_another_is_near_it_and_four_pixels_is_not() {
+        let blob = |v: u32, u0: u32, u1: u32| {
+            let runs = vec![run(v, u0, u1).0];
+            TableBlob {
+                area_px: u64::from(u1 - u0),
+                bbox: [u0, v, u1 - 1, v],
+                runs,
+                cut: false,
+            }
+        };
+        // a gap of 2 pixels between columns 5 and 8 (6 and 7 empty), then one of 4 rows
+        let blobs = [blob(10, 0, 6), blob(10, 8, 12), blob(15, 8, 12)];
+        assert!(near_another(&blobs, 0, 2));
+        assert!(!near_another(&blobs, 0, 1));
+        assert!(near_another(&blobs, 2, 4));
+        assert!(!near_another(&blobs, 2, 3));
     }
 
     #[test]

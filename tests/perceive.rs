@@ -1,0 +1,116 @@
+//! Perception (paper 6.1) against the simulated light table's ground truth: what is reported
+//! as identified is in its true stable pose and place, most settled parts are identified, and
+//! the localisation errors stay within the bounds. The database here is coarser than
+//! the default (80 mm, 6 deg instead of 40 mm, 2 deg, so it builds in seconds); the render
+//! refinement makes the result nearly independent of it. The 500-image evaluation with the
+//! default database is `pickcell evaluate-vision` (README).
+
+use std::sync::OnceLock;
+
+use pickcell::cell::Cell;
+use pickcell::config::schema::ReferenceDbSpec;
+use pickcell::sim::light_table::{LightTableSim, SimParams};
+use pickcell::sim::vision_score::{ScoreParams, VisionScore, score_image};
+use pickcell::vision::PinholeCamera;
+use pickcell::vision::perceive::{ObjectClass, PerceptionModel, PerceptionParams, perceive};
+use pickcell::vision::reference::{ReferenceDb, cell_inputs, cell_stable_poses};
+use pickcell::vision::render::Renderer;
+use pickcell::vision::segment::Mono8Image;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn cell() -> &'static Cell {
+    static CELL: OnceLock<Cell> = OnceLock::new();
+    CELL.get_or_init(|| Cell::default_cell().expect("default cell"))
+}
+
+fn renderer() -> &'static Renderer {
+    static R: OnceLock<Renderer> = OnceLock::new();
+    R.get_or_init(|| Renderer::new(&PinholeCamera::from_spec(&cell().file.camera)))
+}
+
+fn db() -> &'static ReferenceDb {
+    static DB: OnceLock<ReferenceDb> = OnceLock::new();
+    DB.get_or_init(|| {
+        let cell = cell();
+        let spec = ReferenceDbSpec {
+            position_step_mm: 80.0,
+            yaw_step_deg: 6.0,
+            ..cell.file.reference_db.clone()
+        };
+        let poses = cell_stable_poses(cell).expect("stable poses");
+        ReferenceDb::build(&cell_inputs(cell, renderer(), &poses), &spec, |_, _| {})
+            .expect("reference database")
+    })
+}
+
+#[test]
+fn identified_parts_are_in_their_true_pose_and_place() {
+    let cell = cell();
+    let params = PerceptionParams::default();
+    let model = PerceptionModel::new(cell, db(), renderer(), &params);
+    let sim = LightTableSim::new(cell, SimParams::default()).expect("simulator");
+    let mut total = VisionScore::default();
+    for index in 0..16 {
+        let (image, labels) = sim.image_with_labels(11, index);
+        let img = Mono8Image::new(image.width_px, image.height_px, image.pixels).unwrap();
+        let scene = perceive(&img, &model).expect("a frame with backlight");
+        let score = score_image(&scene, &image.truth, &labels, &ScoreParams::default());
+        assert_eq!(
+            score.false_identifications, 0,
+            "image {index}: identified objects not in their true pose and place: {:?}",
+            score.false_poses
+        );
+        // every identified part carries a rigid, finite pose on the table
+        for o in &scene.objects {
+            if let ObjectClass::Identified { t_base_part, .. } = &o.class {
+                let z = (cell.t_base_table.inverse() * t_base_part).translation.z;
+                assert!(z.is_finite() && z.abs() < 0.03, "object {} at table height {z}", o.id);
+                assert!(o.reason.is_none());
+            } else {
+                assert!(o.reason.is_some(), "an obstacle without a reason");
+            }
+        }
+        total.add(&score);
+    }
+    total.finish();
+    println!("{}", total.table());
+    // the bounds are for 500 images; 16 images of 10 parts give ~110 settled parts
+    assert!(total.settled > 60, "{} settled parts", total.settled);
+    assert!(
+        total.recall() >= 0.8,
+        "recall {:.3} over {} settled parts",
+        total.recall(),
+        total.settled
+    );
+    assert!(total.position_mm.max <= 0.5, "position error {:?} mm", total.position_mm);
+    assert!(total.yaw_deg.max <= 0.5, "yaw error {:?} deg", total.yaw_deg);
+}
+
+/// The one-sided silhouette renderer sees what the full renderer sees (a closed mesh: every
+/// ray that meets it crosses a face turned towards the camera).
+#[test]
+fn one_sided_silhouettes_equal_full_renders() {
+    let cell = cell();
+    let r = renderer();
+    let t_camera_table =
+        (cell.t_base_tool0_icp * cell.t_tool0_camera).inverse() * cell.t_base_table;
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for _ in 0..60 {
+        let pose = rng.random_range(0..cell.part.stable_poses.len());
+        let t = cell.part_at(
+            rng.random_range(-0.17..0.17),
+            rng.random_range(-0.12..0.12),
+            rng.random_range(0.0..std::f64::consts::TAU),
+            pose,
+        );
+        let t_camera_part = t_camera_table * cell.t_base_table.inverse() * t;
+        let (full, one) = (
+            r.render_part(&cell.part.mesh, &t_camera_part).unwrap(),
+            r.render_silhouette(&cell.part.mesh, &t_camera_part).unwrap(),
+        );
+        assert_eq!((full.u0, full.v0, full.width, full.height), (one.u0, one.v0, one.width, one.height));
+        let differ = full.hit.iter().zip(&one.hit).filter(|(a, b)| a != b).count();
+        assert_eq!(differ, 0, "pose {pose}: {differ} pixels differ");
+    }
+}
