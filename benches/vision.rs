@@ -182,7 +182,9 @@ fn bench_perceive(c: &mut Criterion) {
     use pickcell::vision::render::Renderer;
 
     let cell = pickcell::cell::Cell::default_cell().expect("default cell");
-    let renderer = Renderer::new(&pickcell::vision::PinholeCamera::from_spec(&cell.file.camera));
+    let renderer = Renderer::new(&pickcell::vision::PinholeCamera::from_spec(
+        &cell.file.camera,
+    ));
     let path = std::env::var_os("PICKCELL_BUNDLE")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("default_cell.bundle"));

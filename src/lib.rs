@@ -16,8 +16,9 @@
 //! - [`precompute`]: the offline stage and the versioned cell bundle it writes.
 //! - [`sim`]: simulated inputs (camera frames with the defects of real ones; the simulated
 //!   light table: drops, stacking, leaning and unsettled parts, images with ground truth).
-//! - [`pictures`]: shaded pictures for people (stable poses).
-//! - [`vision`]: the camera model (pinhole, Brown-Conrady distortion).
+//! - [`pictures`]: pictures for people (stable poses, reference sheet, perception debug).
+//! - [`vision`]: camera model, renderer, reference database, segmentation, markers and
+//!   the perception pipeline (paper 5.2 and 6.1).
 
 pub mod cell;
 pub mod config;

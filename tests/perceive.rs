@@ -65,7 +65,11 @@ fn identified_parts_are_in_their_true_pose_and_place() {
         for o in &scene.objects {
             if let ObjectClass::Identified { t_base_part, .. } = &o.class {
                 let z = (cell.t_base_table.inverse() * t_base_part).translation.z;
-                assert!(z.is_finite() && z.abs() < 0.03, "object {} at table height {z}", o.id);
+                assert!(
+                    z.is_finite() && z.abs() < 0.03,
+                    "object {} at table height {z}",
+                    o.id
+                );
                 assert!(o.reason.is_none());
             } else {
                 assert!(o.reason.is_some(), "an obstacle without a reason");
@@ -83,8 +87,16 @@ fn identified_parts_are_in_their_true_pose_and_place() {
         total.recall(),
         total.settled
     );
-    assert!(total.position_mm.max <= 0.5, "position error {:?} mm", total.position_mm);
-    assert!(total.yaw_deg.max <= 0.5, "yaw error {:?} deg", total.yaw_deg);
+    assert!(
+        total.position_mm.max <= 0.5,
+        "position error {:?} mm",
+        total.position_mm
+    );
+    assert!(
+        total.yaw_deg.max <= 0.5,
+        "yaw error {:?} deg",
+        total.yaw_deg
+    );
 }
 
 /// The one-sided silhouette renderer sees what the full renderer sees (a closed mesh: every
@@ -107,10 +119,19 @@ fn one_sided_silhouettes_equal_full_renders() {
         let t_camera_part = t_camera_table * cell.t_base_table.inverse() * t;
         let (full, one) = (
             r.render_part(&cell.part.mesh, &t_camera_part).unwrap(),
-            r.render_silhouette(&cell.part.mesh, &t_camera_part).unwrap(),
+            r.render_silhouette(&cell.part.mesh, &t_camera_part)
+                .unwrap(),
         );
-        assert_eq!((full.u0, full.v0, full.width, full.height), (one.u0, one.v0, one.width, one.height));
-        let differ = full.hit.iter().zip(&one.hit).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            (full.u0, full.v0, full.width, full.height),
+            (one.u0, one.v0, one.width, one.height)
+        );
+        let differ = full
+            .hit
+            .iter()
+            .zip(&one.hit)
+            .filter(|(a, b)| a != b)
+            .count();
         assert_eq!(differ, 0, "pose {pose}: {differ} pixels differ");
     }
 }

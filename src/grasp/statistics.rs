@@ -7,7 +7,7 @@
 //! others and from the walls (its hull farther than `touch_distance_m` from them), and as an
 //! unidentified obstacle otherwise, as the paper's vision classifies touching parts and parts
 //! on the walls. The rows that depend on the images (markers hidden, parts not settled,
-//! similar-looking poses, features not found) come from the vision issue's simulator.
+//! similar-looking poses, features not found) come from rendered images: `pickcell evaluate-vision` (`sim::vision_score`).
 
 use nalgebra::Isometry3;
 use rand::{Rng, SeedableRng};
@@ -91,7 +91,7 @@ impl PickStatistics {
         let ok = |label: &str, n: usize| format!("{label:<52} {n:>7} {:>6.2} %\n", pct(n));
         let failed =
             |label: &str, n: usize| format!("{label:<52} {:>7} {n:>7} {:>6.2} %\n", "", pct(n));
-        let none = |label: &str| format!("{label:<52} {:>7} {:>7}   (vision issue)\n", "", "-");
+        let none = |label: &str| format!("{label:<52} {:>7} {:>7}   (evaluate-vision)\n", "", "-");
         let mut s = String::new();
         s.push_str(&format!("{:<52} {:>7} {:>7}\n", "", "correct", "failed"));
         s.push_str(&ok("Total number of parts", self.total));

@@ -246,7 +246,9 @@ fn grey_centre(img: &Mono8Image, seg: &Segmentation, b: &Blob, m: &Moments) -> O
     }
     let (u0, u1, v0, v1) = (u0 as u32, u1 as u32, v0 as u32, v1 as u32);
 
-    // another blob inside the weighted band (a part closer than the blur to the marker)
+    // another blob inside the weighted band (a part closer than the blur to the marker):
+    // its halo would bias the grey levels, so the binary centroid is taken instead (about
+    // 0.1 px off rather than 0.03 px, still far below what the pose can tell)
     let first = seg.runs.partition_point(|r| r.v < v0);
     for r in seg.runs[first..].iter().take_while(|r| r.v < v1) {
         if r.label == b.label || r.u1 <= u0 || r.u0 >= u1 {
@@ -255,7 +257,7 @@ fn grey_centre(img: &Mono8Image, seg: &Segmentation, b: &Blob, m: &Moments) -> O
         let y = f64::from(r.v) + 0.5;
         for u in r.u0.max(u0)..r.u1.min(u1) {
             if rad(f64::from(u) + 0.5, y) <= band + 1.0 {
-                return None;
+                return Some(m.mean);
             }
         }
     }

@@ -19,7 +19,7 @@
 use super::local_mask::{LocalMask, Moments};
 use super::placement::{Affine2, Placement, pixel_map};
 use super::plane_moments::{PlaneMoments, axis_difference_rad};
-use super::render_check::RenderCheck;
+use super::render_check::{RefineGoal, RenderCheck};
 use super::{PerceptionParams, Reason};
 use crate::vision::TableView;
 use crate::vision::reference::{BitMask, BlobSummary, ReferenceDb, ReferenceEntry, Silhouette};
@@ -156,9 +156,11 @@ pub(crate) fn identify(
             s.placement,
             mask,
             &m,
-            h,
-            yaw_fixed(s.pose),
-            (params.converged_m, params.converged_rad),
+            &RefineGoal {
+                height_m: h,
+                fix_yaw: yaw_fixed(s.pose),
+                tolerance: (params.converged_m, params.converged_rad),
+            },
         ) {
             s.placement = r.placement;
             s.deviation = r.deviation;

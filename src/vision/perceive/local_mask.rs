@@ -100,14 +100,20 @@ impl LocalMask {
         }
     }
 
-    /// The blob cut again against its own surroundings: the backlight around it (the upper
-    /// quartile of the grey levels on a ring `ring_px` outside its box) and its own dark level
+    /// The blob cut again against its own surroundings: the backlight around it (the median
+    /// of the grey levels brighter than `global_level` on a ring `ring_px` outside its box,
+    /// at least a quarter of the ring) and its own dark level
     /// (the lower decile of its pixels) set a threshold halfway between, where a rendered
     /// silhouette's edge lies (the ray through a pixel centre is the edge of half coverage);
     /// the pixels at or below it that are 8-connected to the blob make the new mask. This
     /// takes out the uneven backlight and exposure that a single global threshold leaves in
     /// the outline. `None` when the surroundings are not brighter than the blob.
-    pub fn rethreshold(&self, img: &Mono8Image, ring_px: usize) -> Option<LocalMask> {
+    pub fn rethreshold(
+        &self,
+        img: &Mono8Image,
+        ring_px: usize,
+        global_level: u8,
+    ) -> Option<LocalMask> {
         let (iw, ih) = (i64::from(img.width()), i64::from(img.height()));
         let r = ring_px as i64;
         let (u0, v0) = ((self.u0 - r).max(0), (self.v0 - r).max(0));
@@ -138,12 +144,16 @@ impl LocalMask {
                 )
             })
             .collect();
-        if ring.is_empty() || dark.is_empty() {
+        // the backlight is what of the ring is bright: near a wall or another part, some of
+        // it is not
+        let all = ring.len();
+        ring.retain(|&g| g > global_level);
+        if 4 * ring.len() < all || dark.is_empty() {
             return None;
         }
         ring.sort_unstable();
         dark.sort_unstable();
-        let b = f64::from(ring[ring.len() * 3 / 4]);
+        let b = f64::from(ring[ring.len() / 2]);
         let d = f64::from(dark[dark.len() / 10]);
         if b - d < MIN_CONTRAST {
             return None;

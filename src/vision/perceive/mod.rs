@@ -214,7 +214,9 @@ pub fn perceive(img: &Mono8Image, model: &PerceptionModel) -> Result<Scene, Perc
 
 /// `gap_m` on the table in pixels of `view` at the table's centre (at least one).
 fn touching_gap_px(view: &TableView, gap_m: f64) -> u32 {
-    let scale = view.table_to_pixel([0.0, 0.0, 0.0]).zip(view.table_to_pixel([0.01, 0.0, 0.0]));
+    let scale = view
+        .table_to_pixel([0.0, 0.0, 0.0])
+        .zip(view.table_to_pixel([0.01, 0.0, 0.0]));
     let px_per_m = scale.map_or(0.0, |(a, b)| (b[0] - a[0]).hypot(b[1] - a[1]) / 0.01);
     ((gap_m * px_per_m).round() as u32).clamp(1, 64)
 }
@@ -307,7 +309,7 @@ pub fn perceive_objects(
         } else {
             // the outline against the local backlight; the mask stays 1 px clear of its box
             let local = mask
-                .rethreshold(img, RING_PX)
+                .rethreshold(img, RING_PX, seg.threshold.level)
                 .map(|l| l.padded(1))
                 .unwrap_or_else(|| mask.clone());
             identify::identify(db, &views, params, &check, &local)
@@ -338,7 +340,7 @@ pub fn perceive_objects(
             BlobVerdict::Rejected(reason) => (
                 ObjectClass::Obstacle {
                     outline_table_m: objects::obstacle_outline(
-                        &blob,
+                        blob,
                         view,
                         params.obstacle_height_m,
                     ),

@@ -64,7 +64,10 @@ pub(crate) fn near_another(blobs: &[TableBlob], i: usize, gap_px: u32) -> bool {
     let g = reach as i64;
     let b = blobs[i].bbox.map(i64::from);
     let win = [b[0] - g, b[1] - g, b[2] + g, b[3] + g];
-    let (w, h) = ((win[2] - win[0] + 1) as usize, (win[3] - win[1] + 1) as usize);
+    let (w, h) = (
+        (win[2] - win[0] + 1) as usize,
+        (win[3] - win[1] + 1) as usize,
+    );
     let mut other = vec![false; w * h];
     let mut any = false;
     for (j, o) in blobs.iter().enumerate() {
@@ -77,7 +80,10 @@ pub(crate) fn near_another(blobs: &[TableBlob], i: usize, gap_px: u32) -> bool {
             if v < win[1] || v > win[3] {
                 continue;
             }
-            let (u0, u1) = (i64::from(r.u0).max(win[0]), (i64::from(r.u1) - 1).min(win[2]));
+            let (u0, u1) = (
+                i64::from(r.u0).max(win[0]),
+                (i64::from(r.u1) - 1).min(win[2]),
+            );
             if u0 > u1 {
                 continue;
             }

@@ -29,6 +29,15 @@ pub(crate) struct RenderCheck<'a> {
     pub view: TableView,
 }
 
+/// How to refine: on which plane to compare the moments, whether the silhouette fixes the
+/// yaw, and the residual (metres, radians) that is accepted.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RefineGoal {
+    pub height_m: f64,
+    pub fix_yaw: bool,
+    pub tolerance: (f64, f64),
+}
+
 /// A refined place and how well it explains the blob.
 #[derive(Debug, Clone)]
 pub(crate) struct Refined {
@@ -74,10 +83,13 @@ impl RenderCheck<'_> {
         start: Placement,
         obs_mask: &LocalMask,
         obs: &Moments,
-        height_m: f64,
-        fix_yaw: bool,
-        tolerance: (f64, f64),
+        how: &RefineGoal,
     ) -> Option<Refined> {
+        let RefineGoal {
+            height_m,
+            fix_yaw,
+            tolerance,
+        } = *how;
         let target = PlaneMoments::of(obs, &self.view, height_m)?;
         let mut p = start;
         let mut best: Option<(f64, Placement, (f64, f64), LocalMask)> = None;

@@ -1,4 +1,9 @@
-//! Development harness: perceive one simulated image and print every object's pose scores.
+//! Perceives one image with the default cell's bundle (`default_cell.bundle` here) and prints
+//! how every stable pose scored for every object: the coarse and entry deviations, the
+//! rendered deviation and outline offset, the hole mismatch, the refinement's residual and the
+//! place. For diagnosing why a part was or was not identified.
+//!
+//! `cargo run --release --example perceive_scores -- IMAGE.png`
 use pickcell::cell::Cell;
 use pickcell::precompute::CellBundle;
 use pickcell::vision::PinholeCamera;
@@ -7,7 +12,10 @@ use pickcell::vision::render::Renderer;
 use pickcell::vision::segment::Mono8Image;
 
 fn main() {
-    let path = std::env::args().nth(1).expect("image");
+    let Some(path) = std::env::args().nth(1) else {
+        eprintln!("usage: perceive_scores IMAGE.png");
+        std::process::exit(2);
+    };
     let cell = Cell::default_cell().unwrap();
     let bundle =
         CellBundle::read(std::path::Path::new("default_cell.bundle"), &cell.digest).unwrap();
