@@ -13,24 +13,7 @@ use super::arrangement::uniform;
 use crate::vision::PinholeCamera;
 use crate::vision::render::{LABEL_BACKLIGHT, LABEL_MARKER, LABEL_OUTSIDE, LABEL_WALL, Shading};
 
-/// The camera `factor` times finer: same field of view and distortion, pixel `(u, v)` of
-/// `camera` covering exactly the `factor` x `factor` pixels `(factor u + i, factor v + j)`.
-/// With pixel `(u, v)` spanning `[u, u+1)`, scaling `fx, fy, cx, cy` (and the skew) by `factor`
-/// maps pixel corners to corners, so the sub-pixel centres `u + (i + 0.5) / factor` average
-/// exactly to the pixel's centre `u + 0.5`.
-pub fn supersampled(camera: &PinholeCamera, factor: u32) -> PinholeCamera {
-    let s = f64::from(factor);
-    PinholeCamera {
-        width_px: camera.width_px * factor,
-        height_px: camera.height_px * factor,
-        fx: camera.fx * s,
-        fy: camera.fy * s,
-        cx: camera.cx * s,
-        cy: camera.cy * s,
-        skew: camera.skew * s,
-        d: camera.d,
-    }
-}
+pub use crate::sim::optics::supersampled;
 
 /// A random error of the camera mount, as a transform in the nominal optical frame:
 /// `T_base_camera = T_base_tool0 * T_tool0_camera * error`.

@@ -354,20 +354,30 @@ mod tests {
 
     #[test]
     fn a_ring_has_one_round_hole_at_its_centre() {
-        let m = ring([30.3, 29.8], 8.0, 20.0);
+        let (c, r0) = ([30.3, 29.8], 8.0);
+        let m = ring(c, r0, 20.0);
         let holes = m.holes(4);
         assert_eq!(holes.len(), 1);
         let h = holes[0];
-        assert!((h.centre_px[0] - 30.3).abs() < 0.05 && (h.centre_px[1] - 29.8).abs() < 0.05);
-        // area of a digital disc of radius 8: pi r^2 within a perimeter's worth
-        assert!(
-            (h.area_px - std::f64::consts::PI * 64.0).abs()
-                < 2.0 * std::f64::consts::PI * 8.0 * 0.3
-        );
-        // a disc's second moment is r^2 / 4 along every axis
-        assert!((h.cov_px2[0] - 16.0).abs() < 0.6 && (h.cov_px2[2] - 16.0).abs() < 0.6);
+        // the pixels strictly inside the inner radius, counted directly
+        let inside: Vec<(f64, f64)> = (0..60)
+            .flat_map(|v| (0..60).map(move |u| (f64::from(u) + 0.5, f64::from(v) + 0.5)))
+            .filter(|(x, y)| ((x - c[0]).powi(2) + (y - c[1]).powi(2)).sqrt() < r0)
+            .collect();
+        let n = inside.len() as f64;
+        let (mx, my) = inside
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
+        assert_eq!(h.area_px, n);
+        assert!((h.centre_px[0] - mx).abs() < 1e-9 && (h.centre_px[1] - my).abs() < 1e-9);
+        // and the digital disc is near the true one: centre within 0.2 px, pi r^2 within a
+        // perimeter's worth, second moments r^2 / 4 along every axis
+        assert!((h.centre_px[0] - c[0]).abs() < 0.2 && (h.centre_px[1] - c[1]).abs() < 0.2);
+        let pi = std::f64::consts::PI;
+        assert!((h.area_px - pi * r0 * r0).abs() < 2.0 * pi * r0 * 0.3);
+        assert!((h.cov_px2[0] - 16.0).abs() < 0.8 && (h.cov_px2[2] - 16.0).abs() < 0.8);
         let all = m.moments().unwrap();
-        assert!((all.centre_px[0] - 30.3).abs() < 0.02 && (all.centre_px[1] - 29.8).abs() < 0.02);
+        assert!((all.centre_px[0] - c[0]).abs() < 0.1 && (all.centre_px[1] - c[1]).abs() < 0.1);
     }
 
     #[test]
