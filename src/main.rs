@@ -156,6 +156,9 @@ enum Command {
         /// Write every image's score and the summary as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Draw the outcomes and the localisation error histograms as SVG here.
+        #[arg(long)]
+        plot: Option<PathBuf>,
         /// Write debug pictures of the first --debug-count images (and of any image with a
         /// false identification) into this directory.
         #[arg(long)]
@@ -288,6 +291,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             config,
             bundle,
             json,
+            plot,
             debug_dir,
             debug_count,
         } => {
@@ -300,6 +304,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 parts,
                 threads,
                 json: json.as_deref(),
+                plot: plot.as_deref(),
                 debug_dir: debug_dir.as_deref(),
                 debug_count,
             };

@@ -79,6 +79,11 @@ fn identified_parts_are_in_their_true_pose_and_place() {
     }
     total.finish();
     println!("{}", total.table());
+    // the picture of it: one bar per outcome, two histograms with their three markers
+    let svg = pickcell::pictures::vision_score_svg::vision_score_svg(&total);
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert_eq!(svg.matches("stroke-dasharray").count(), 6);
+    assert!(svg.contains(&format!("{} identified", total.identified)));
     // the bounds are for 500 images; 16 images of 10 parts give ~110 settled parts
     assert!(total.settled > 60, "{} settled parts", total.settled);
     assert!(

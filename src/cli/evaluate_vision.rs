@@ -26,6 +26,8 @@ pub struct EvalArgs<'a> {
     pub parts: usize,
     pub threads: usize,
     pub json: Option<&'a Path>,
+    /// An SVG of the outcomes and error histograms.
+    pub plot: Option<&'a Path>,
     /// Debug pictures of the first `debug_count` images go here.
     pub debug_dir: Option<&'a Path>,
     pub debug_count: usize,
@@ -142,6 +144,14 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
         println!("failed: {f}");
     }
     println!("evaluated in {:.1} s", started.elapsed().as_secs_f64());
+    if let Some(path) = args.plot {
+        std::fs::write(
+            path,
+            pickcell::pictures::vision_score_svg::vision_score_svg(&total),
+        )
+        .with_context(|| format!("cannot write {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
     if let Some(path) = args.json {
         let report = serde_json::json!({ "seed": args.seed, "parts_per_image": args.parts, "summary": &total, "images": results.iter().map(|(s, _)| s).collect::<Vec<_>>() });
         std::fs::write(path, serde_json::to_string_pretty(&report)?)

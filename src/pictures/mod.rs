@@ -5,5 +5,6 @@ pub mod perception;
 mod raster;
 pub mod reference_sheet;
 pub mod stable_poses;
+pub mod vision_score_svg;
 
 pub use raster::Canvas;
