@@ -5,7 +5,7 @@
 //! tolerance), and connects the horizon to it. The result is checked (closed, genus 0, every
 //! input point inside) so numerical trouble surfaces as an error, never as a bad hull.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::{BTreeSet, HashMap, HashSet};
 
 use nalgebra::{Point3, Vector3};
 
@@ -259,14 +259,17 @@ fn visible_region(
     start: usize,
     apex: usize,
     eps: f64,
-) -> HashSet<usize> {
+) -> BTreeSet<usize> {
     let neighbours = |f: usize| {
         let [a, b, c] = faces[f].v;
         [(b, a), (c, b), (a, c)].map(|e| edges.get(&e).copied())
     };
-    let mut visible = HashSet::from([start]);
+    // ordered sets: the horizon, and so the hull's faces, come out in the same order on every
+    // run (a hash set's order changes with the process, and the floating-point sums over the
+    // hull with it)
+    let mut visible = BTreeSet::from([start]);
     let mut stack = vec![start];
-    let mut rejected = HashSet::new();
+    let mut rejected = BTreeSet::new();
     while let Some(f) = stack.pop() {
         for g in neighbours(f).into_iter().flatten() {
             if visible.contains(&g) || rejected.contains(&g) {
