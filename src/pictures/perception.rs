@@ -59,13 +59,7 @@ pub fn perception_picture(
                 placement,
                 ..
             } => {
-                let place = nalgebra::Isometry3::from_parts(
-                    nalgebra::Translation3::new(placement.x_m, placement.y_m, 0.0),
-                    nalgebra::UnitQuaternion::from_axis_angle(
-                        &nalgebra::Vector3::z_axis(),
-                        placement.yaw_rad,
-                    ),
-                );
+                let place = placement.t_table_place();
                 if let Some(t) = t_table_part.get(*stable_pose)
                     && let Some(m) = renderer.render_part(mesh, &(t_camera_table * place * t))
                 {

@@ -22,7 +22,9 @@ use super::plane_moments::{PlaneMoments, axis_difference_rad};
 use super::render_check::{RefineGoal, RenderCheck};
 use super::{PerceptionParams, Reason};
 use crate::vision::TableView;
-use crate::vision::reference::{BitMask, BlobSummary, ReferenceDb, ReferenceEntry, Silhouette};
+use crate::vision::reference::{
+    BlobSummary, ReferenceDb, ReferenceEntry, Silhouette, centroid_offset,
+};
 
 /// Extra pixels around boxes when resampling, so a shifted silhouette is not cut.
 const PAD_PX: usize = 3;
@@ -58,6 +60,7 @@ pub struct PoseScore {
     /// The largest difference of a hole's area or roundness over its tolerance (0 when no hole
     /// of shape is seen; infinite when the holes do not pair).
     pub hole_mismatch: f64,
+    /// Accepted on its own (only a rendered pose can be); the verdict also weighs the others.
     pub accepted: bool,
 }
 
@@ -137,7 +140,6 @@ pub(crate) fn identify(
     // the contenders are rendered where they were localised, and refined there
     let best_entry = scores
         .iter()
-        .filter(|s| s.holes_agree)
         .map(|s| s.entry_deviation)
         .fold(f64::INFINITY, f64::min);
     let elongated = PlaneMoments::of(&m, &views.actual, mean_outline_height(db))
@@ -146,7 +148,7 @@ pub(crate) fn identify(
         elongated && db.poses[pose].features.axis.elongation >= params.min_pose_elongation
     };
     for s in scores.iter_mut() {
-        if !(s.holes_agree && s.entry_deviation <= best_entry + params.render_margin) {
+        if s.entry_deviation > best_entry + params.render_margin {
             continue;
         }
         let h = db.poses[s.pose].features.outline_height_m;
@@ -197,7 +199,7 @@ pub(crate) fn identify(
 fn decide(scores: &[PoseScore], params: &PerceptionParams) -> BlobVerdict {
     let best = scores
         .iter()
-        .filter(|s| s.accepted && s.rendered)
+        .filter(|s| s.accepted)
         .min_by(|a, b| a.deviation.total_cmp(&b.deviation));
     let Some(best) = best else {
         return BlobVerdict::Rejected(Reason::NotSettled);
@@ -228,10 +230,7 @@ fn coarse_deviation(a: &Silhouette, b: &Silhouette) -> f64 {
     if a.area_px == 0 || b.area_px == 0 {
         return 1.0;
     }
-    let dx = i64::from(b.bbox.u0) + (a.centre_px[0] - b.centre_px[0]).round() as i64
-        - i64::from(a.bbox.u0);
-    let dy = i64::from(b.bbox.v0) + (a.centre_px[1] - b.centre_px[1]).round() as i64
-        - i64::from(a.bbox.v0);
+    let [dx, dy] = centroid_offset(a, b);
     f64::from(a.mask.xor_count(&b.mask, dx, dy)) / f64::from(a.area_px)
 }
 
@@ -269,50 +268,11 @@ fn to_reference_image(
     if u0 < 0.0 || v0 < 0.0 {
         return None;
     }
-    let full = BitMask::from_fn(w as u32, hgt as u32, |i, j| {
+    let sil = Silhouette::from_window(u0 as u32, v0 as u32, w as u32, hgt as u32, |i, j| {
         let p = map.apply([u0 + f64::from(i) + 0.5, v0 + f64::from(j) + 0.5]);
         mask.get(p[0].floor() as i64, p[1].floor() as i64)
     });
-    silhouette_of(&full, u0 as u32, v0 as u32)
-}
-
-/// Crops a mask placed at `(u0, v0)` to its set pixels.
-fn silhouette_of(full: &BitMask, u0: u32, v0: u32) -> Option<Silhouette> {
-    let (mut lo, mut hi) = ([u32::MAX; 2], [0u32; 2]);
-    let (mut n, mut su, mut sv) = (0u32, 0.0, 0.0);
-    for j in 0..full.height() {
-        for i in 0..full.width() {
-            if full.get(i64::from(i), i64::from(j)) {
-                lo = [lo[0].min(i), lo[1].min(j)];
-                hi = [hi[0].max(i), hi[1].max(j)];
-                n += 1;
-                su += f64::from(i);
-                sv += f64::from(j);
-            }
-        }
-    }
-    if n == 0 {
-        return None;
-    }
-    let (w, h) = (hi[0] - lo[0] + 1, hi[1] - lo[1] + 1);
-    let mask = BitMask::from_fn(w, h, |i, j| {
-        full.get(i64::from(i + lo[0]), i64::from(j + lo[1]))
-    });
-    Some(Silhouette {
-        bbox: crate::vision::reference::PixelBox {
-            u0: u0 + lo[0],
-            v0: v0 + lo[1],
-            width: w,
-            height: h,
-        },
-        centre_px: [
-            f64::from(u0) + su / f64::from(n) + 0.5,
-            f64::from(v0) + sv / f64::from(n) + 0.5,
-        ],
-        area_px: n,
-        mask,
-        touches_border: false,
-    })
+    (sil.area_px > 0).then_some(sil)
 }
 
 fn mean_outline_height(db: &ReferenceDb) -> f64 {
@@ -366,9 +326,6 @@ fn score_pose(
         (placement, deviation) =
             yaw_search(views, entry, &e_mask, &obs, &e_m, placement, h, mask, m);
     }
-    // the holes are compared on the rendered silhouette: an entry is seen from up to half a
-    // grid step away, which changes what a tilted part's hole shows
-    let holes_agree = true;
     Some(PoseScore {
         pose,
         coarse_deviation: coarse,
@@ -378,7 +335,9 @@ fn score_pose(
         edge_deviation_px: f64::INFINITY,
         residual: (f64::INFINITY, f64::INFINITY),
         rendered: false,
-        holes_agree,
+        // the holes are compared on the rendered silhouette: an entry is seen from up to half
+        // a grid step away, which changes what a tilted part's hole shows
+        holes_agree: true,
         hole_mismatch: 0.0,
         accepted: false,
     })

@@ -29,7 +29,7 @@ pub use placement::Placement;
 pub use report::{MarkersReport, ObjectReport, SceneReport};
 pub use scene::{ObjectClass, Reason, Scene, SceneMarkers, SceneObject};
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Isometry3;
 
 use crate::cell::Cell;
 use crate::geometry::TriMesh;
@@ -163,9 +163,9 @@ impl<'a> PerceptionModel<'a> {
 }
 
 /// Perceives one image (paper 6.1): threshold and label, find the markers and the camera pose
-/// they fix, and identify and localise every object. Without all four markers, the scene has
-/// no `markers` and every object is an obstacle ("no markers on image"), placed through the
-/// nominal camera pose.
+/// they fix, and identify and localise every object. With fewer than three markers found, the
+/// scene has no `markers` and every object is an obstacle ("no markers on image"), placed
+/// through the nominal camera pose.
 ///
 /// # Errors
 /// [`PerceiveError::SizeMismatch`] for a frame of another size than the camera's,
@@ -224,66 +224,27 @@ fn touching_gap_px(view: &TableView, gap_m: f64) -> u32 {
 /// Without markers: every blob on the nominal table area is an obstacle, placed through the
 /// nominal camera pose.
 fn unplaced_objects(seg: &Segmentation, model: &PerceptionModel) -> Vec<SceneObject> {
-    let view = &model.nominal;
-    let mut out = Vec::new();
-    for blob in objects::table_blobs(seg, view, model.inner_size_m, &[]) {
-        let mask = LocalMask::from_runs(blob.runs.iter(), blob.bbox, 1);
-        let Some(m) = mask.moments() else { continue };
-        let area_m2 = plane_moments::PlaneMoments::of(&m, view, 0.0).map_or(0.0, |p| p.area_m2);
-        if area_m2 < model.params.min_object_area_m2 {
-            continue;
-        }
-        out.push(SceneObject {
-            id: out.len(),
-            area_px: blob.area_px,
-            centroid_px: m.centre_px,
-            bbox_px: blob.bbox,
-            class: ObjectClass::Obstacle {
-                outline_table_m: objects::obstacle_outline(
-                    &blob,
-                    view,
-                    model.params.obstacle_height_m,
-                ),
-                height_m: model.params.obstacle_height_m,
-            },
-            reason: Some(Reason::NoMarkers),
-            scores: Vec::new(),
-            holes_px: Vec::new(),
-        });
-    }
-    out
+    objects_on_table(seg, model, &model.nominal, &[], |_, _, _, _| {
+        (
+            BlobVerdict::Rejected(Reason::NoMarkers),
+            Vec::new(),
+            Vec::new(),
+        )
+    })
 }
 
-/// Perceives the objects of a segmented image seen through `view` (the marker-fixed camera
-/// pose), leaving out the blobs `marker_labels`.
-pub fn perceive_objects(
-    img: &Mono8Image,
+/// The objects of `seg` on the table seen through `view` (blobs `skip_labels` left out, dust
+/// smaller than the minimum area dropped), each classified by
+/// `classify(index, blobs, mask, table-plane area)`.
+fn objects_on_table(
     seg: &Segmentation,
     model: &PerceptionModel,
     view: &TableView,
-    marker_labels: &[u32],
+    skip_labels: &[u32],
+    mut classify: impl FnMut(usize, &[objects::TableBlob], &LocalMask, f64) -> Classified,
 ) -> Vec<SceneObject> {
-    let db = model.db;
     let params = model.params;
-    let views = Views {
-        actual: *view,
-        reference: TableView {
-            camera: (&db.camera).into(),
-            t_table_camera: db.t_base_table.inverse() * db.t_base_camera,
-        },
-    };
-    let check = render_check::RenderCheck {
-        renderer: model.renderer,
-        mesh: model.mesh,
-        view: *view,
-    };
-    let largest_part_m2 = db
-        .poses
-        .iter()
-        .map(|p| p.features.area_m2)
-        .fold(0.0, f64::max);
-    let gap_px = touching_gap_px(view, model.params.touching_gap_m);
-    let blobs = objects::table_blobs(seg, view, model.inner_size_m, marker_labels);
+    let blobs = objects::table_blobs(seg, view, model.inner_size_m, skip_labels);
     let mut out = Vec::new();
     for (i, blob) in blobs.iter().enumerate() {
         let mask = LocalMask::from_runs(blob.runs.iter(), blob.bbox, 1);
@@ -292,28 +253,7 @@ pub fn perceive_objects(
         if area_m2 < params.min_object_area_m2 {
             continue;
         }
-        let (verdict, scores, holes_px) = if blob.cut {
-            (
-                BlobVerdict::Rejected(Reason::OnWall),
-                Vec::new(),
-                Vec::new(),
-            )
-        } else if area_m2 > params.tangled_area_factor * largest_part_m2
-            || objects::near_another(&blobs, i, gap_px)
-        {
-            (
-                BlobVerdict::Rejected(Reason::Tangled),
-                Vec::new(),
-                Vec::new(),
-            )
-        } else {
-            // the outline against the local backlight; the mask stays 1 px clear of its box
-            let local = mask
-                .rethreshold(img, RING_PX, seg.threshold.level)
-                .map(|l| l.padded(1))
-                .unwrap_or_else(|| mask.clone());
-            identify::identify(db, &views, params, &check, &local)
-        };
+        let (verdict, scores, holes_px) = classify(i, &blobs, &mask, area_m2);
         let (class, reason) = match verdict {
             BlobVerdict::Identified {
                 pose,
@@ -321,16 +261,12 @@ pub fn perceive_objects(
                 deviation,
                 edge_deviation_px,
             } => {
-                let place = Isometry3::from_parts(
-                    Translation3::new(placement.x_m, placement.y_m, 0.0),
-                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), placement.yaw_rad),
-                );
-                let t_base_part = model.t_base_table * place * db.poses[pose].t_table_part;
+                let t_table_part = placement.t_table_place() * model.db.poses[pose].t_table_part;
                 (
                     ObjectClass::Identified {
                         stable_pose: pose,
                         placement,
-                        t_base_part,
+                        t_base_part: model.t_base_table * t_table_part,
                         deviation,
                         edge_deviation_px,
                     },
@@ -361,4 +297,68 @@ pub fn perceive_objects(
         });
     }
     out
+}
+
+/// What a blob was classified as: the verdict, the pose scores and the holes seen.
+type Classified = (BlobVerdict, Vec<PoseScore>, Vec<[f64; 2]>);
+
+/// Perceives the objects of a segmented image seen through `view` (the marker-fixed camera
+/// pose), leaving out the blobs `marker_labels`.
+pub fn perceive_objects(
+    img: &Mono8Image,
+    seg: &Segmentation,
+    model: &PerceptionModel,
+    view: &TableView,
+    marker_labels: &[u32],
+) -> Vec<SceneObject> {
+    let db = model.db;
+    let params = model.params;
+    let views = Views {
+        actual: *view,
+        reference: TableView {
+            camera: (&db.camera).into(),
+            t_table_camera: db.t_base_table.inverse() * db.t_base_camera,
+        },
+    };
+    let check = render_check::RenderCheck {
+        renderer: model.renderer,
+        mesh: model.mesh,
+        view: *view,
+    };
+    let largest_part_m2 = db
+        .poses
+        .iter()
+        .map(|p| p.features.area_m2)
+        .fold(0.0, f64::max);
+    let gap_px = touching_gap_px(view, model.params.touching_gap_m);
+    objects_on_table(
+        seg,
+        model,
+        view,
+        marker_labels,
+        |i, blobs, mask, area_m2| {
+            if blobs[i].cut {
+                (
+                    BlobVerdict::Rejected(Reason::OnWall),
+                    Vec::new(),
+                    Vec::new(),
+                )
+            } else if area_m2 > params.tangled_area_factor * largest_part_m2
+                || objects::near_another(blobs, i, gap_px)
+            {
+                (
+                    BlobVerdict::Rejected(Reason::Tangled),
+                    Vec::new(),
+                    Vec::new(),
+                )
+            } else {
+                // the outline against the local backlight; the mask stays 1 px clear of its box
+                let local = mask
+                    .rethreshold(img, RING_PX, seg.threshold.level)
+                    .map(|l| l.padded(1))
+                    .unwrap_or_else(|| mask.clone());
+                identify::identify(db, &views, params, &check, &local)
+            }
+        },
+    )
 }

@@ -2,7 +2,7 @@
 //! grids it), and the image-to-image map between two places seen by two views: what lets an
 //! observed blob be laid over a reference silhouette rendered elsewhere, by another camera.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 use crate::vision::TableView;
 
@@ -16,6 +16,14 @@ pub struct Placement {
 }
 
 impl Placement {
+    /// `Translation(x, y, 0) * Rz(yaw)`: what carries a stable pose's `T_table_part` here.
+    pub fn t_table_place(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(self.x_m, self.y_m, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw_rad),
+        )
+    }
+
     /// Where the point `p` (table frame) of a part placed at `self` lies when the part is
     /// placed at `to` instead.
     pub fn carry(&self, to: &Placement, p: [f64; 2]) -> [f64; 2] {

@@ -8,7 +8,7 @@
 //! blob's (two or three renders converge to well under a pixel), and the XOR that remains is
 //! the sub-pixel floor for the right pose and the true difference for a wrong one.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Isometry3;
 
 use super::local_mask::{LocalMask, Moments};
 use super::placement::Placement;
@@ -58,11 +58,7 @@ pub(crate) struct Refined {
 impl RenderCheck<'_> {
     /// The silhouette of stable pose `t_table_part` placed at `p`.
     pub fn render(&self, t_table_part: &Isometry3<f64>, p: &Placement) -> Option<LocalMask> {
-        let place = Isometry3::from_parts(
-            Translation3::new(p.x_m, p.y_m, 0.0),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), p.yaw_rad),
-        );
-        let t_camera_part = self.view.t_table_camera.inverse() * place * t_table_part;
+        let t_camera_part = self.view.t_table_camera.inverse() * p.t_table_place() * t_table_part;
         let m = self.renderer.render_silhouette(self.mesh, &t_camera_part)?;
         Some(LocalMask {
             u0: i64::from(m.u0),

@@ -16,7 +16,7 @@ pub struct SceneReport {
     /// The backlight's grey level and the threshold derived from it.
     pub backlight: u8,
     pub threshold: u8,
-    /// `null` with `markers_error` when not all four markers were found.
+    /// `null` with `markers_error` when fewer than three markers were found.
     pub markers: Option<MarkersReport>,
     pub markers_error: Option<String>,
     /// The light table in the robot base frame (to carry table points to the robot).

@@ -14,7 +14,7 @@ use crate::vision::segment::Threshold;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Reason {
-    /// The markers were not all found, so nothing can be placed in the robot frame.
+    /// Fewer than three markers were found, so nothing can be placed in the robot frame.
     NoMarkers,
     /// Larger than any single part: parts touching or lying on each other.
     Tangled,
@@ -114,7 +114,7 @@ pub struct Scene {
     pub width_px: u32,
     pub height_px: u32,
     pub threshold: Threshold,
-    /// `None`: not all markers were found ("no markers on image"); every object is then an
+    /// `None`: fewer than three markers were found ("no markers on image"); every object is then an
     /// obstacle placed through the nominal camera pose.
     pub markers: Option<SceneMarkers>,
     /// Why the markers were not found.

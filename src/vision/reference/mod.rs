@@ -82,7 +82,7 @@ pub use error::ReferenceError;
 pub use features::{AxisFeature, AxisSign, HoleFeature, PoseFeatures, pose_features};
 pub use grid::{BlobSummary, Grid, LookupIndex, LookupTolerance};
 pub use mask::BitMask;
-pub use silhouette::{PixelBox, Silhouette, SilhouetteRenderer, deviation};
+pub use silhouette::{PixelBox, Silhouette, SilhouetteRenderer, centroid_offset, deviation};
 
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};

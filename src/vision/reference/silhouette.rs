@@ -48,6 +48,48 @@ impl Silhouette {
             touches_border: false,
         }
     }
+
+    /// The pixels `set(i, j)` of a `width` x `height` window whose pixel `(0, 0)` is image
+    /// pixel `(u0, v0)`, cropped to their tight box, with their centroid and area; empty
+    /// when none is set. `touches_border` is left false for the caller to decide.
+    pub fn from_window(
+        u0: u32,
+        v0: u32,
+        width: u32,
+        height: u32,
+        set: impl Fn(u32, u32) -> bool,
+    ) -> Silhouette {
+        let (mut b, mut n, mut su, mut sv) = ([u32::MAX, 0, u32::MAX, 0], 0u64, 0.0, 0.0);
+        for j in 0..height {
+            for i in 0..width {
+                if set(i, j) {
+                    b = [b[0].min(i), b[1].max(i), b[2].min(j), b[3].max(j)];
+                    n += 1;
+                    su += f64::from(i);
+                    sv += f64::from(j);
+                }
+            }
+        }
+        if n == 0 {
+            return Silhouette::empty();
+        }
+        let (bw, bh) = (b[1] - b[0] + 1, b[3] - b[2] + 1);
+        Silhouette {
+            bbox: PixelBox {
+                u0: u0 + b[0],
+                v0: v0 + b[2],
+                width: bw,
+                height: bh,
+            },
+            centre_px: [
+                f64::from(u0) + su / n as f64 + 0.5,
+                f64::from(v0) + sv / n as f64 + 0.5,
+            ],
+            area_px: n as u32,
+            mask: BitMask::from_fn(bw, bh, |x, y| set(b[0] + x, b[2] + y)),
+            touches_border: false,
+        }
+    }
 }
 
 /// What is needed to render silhouettes: the camera (its renderer), the part, the camera's
@@ -76,47 +118,33 @@ impl SilhouetteRenderer<'_> {
         let Some(m) = self.renderer.render_part(self.mesh, &t) else {
             return Silhouette::empty();
         };
-        // tight box and moments of the hit pixels
-        let (w, h) = (m.width as usize, m.height as usize);
-        let (mut b, mut n, mut su, mut sv) = ([usize::MAX, 0, usize::MAX, 0], 0u64, 0.0, 0.0);
-        for v in 0..h {
-            for u in 0..w {
-                if m.hit[v * w + u] {
-                    b = [b[0].min(u), b[1].max(u), b[2].min(v), b[3].max(v)];
-                    n += 1;
-                    su += u as f64;
-                    sv += v as f64;
-                }
-            }
-        }
-        if n == 0 {
-            return Silhouette::empty();
-        }
-        let (bw, bh) = (b[1] - b[0] + 1, b[3] - b[2] + 1);
-        let mask = BitMask::from_fn(bw as u32, bh as u32, |x, y| {
-            m.hit[(b[2] + y as usize) * w + b[0] + x as usize]
+        let w = m.width;
+        let mut sil = Silhouette::from_window(m.u0, m.v0, m.width, m.height, |i, j| {
+            m.hit[(j * w + i) as usize]
         });
         let cam = self.renderer.camera();
-        let (u0, v0) = (m.u0 + b[0] as u32, m.v0 + b[2] as u32);
-        Silhouette {
-            bbox: PixelBox {
-                u0,
-                v0,
-                width: bw as u32,
-                height: bh as u32,
-            },
-            centre_px: [
-                f64::from(m.u0) + su / n as f64 + 0.5,
-                f64::from(m.v0) + sv / n as f64 + 0.5,
-            ],
-            area_px: n as u32,
-            mask,
-            touches_border: u0 == 0
-                || v0 == 0
-                || u0 + bw as u32 >= cam.width_px
-                || v0 + bh as u32 >= cam.height_px,
-        }
+        let b = &sil.bbox;
+        sil.touches_border = sil.area_px > 0
+            && (b.u0 == 0
+                || b.v0 == 0
+                || b.u0 + b.width >= cam.width_px
+                || b.v0 + b.height >= cam.height_px);
+        sil
     }
+}
+
+/// The offset of `b`'s mask in `a`'s mask (the `dx, dy` of [`BitMask::xor_count`]) that moves
+/// `b`'s centroid to `a`'s, to the nearest pixel: `b`'s mask pixel `(i, j)` lies at image
+/// `b.u0 + s + i` after the shift `s`, which is `a`'s mask pixel `b.u0 + s - a.u0 + i`.
+pub fn centroid_offset(a: &Silhouette, b: &Silhouette) -> [i64; 2] {
+    let s = [
+        (a.centre_px[0] - b.centre_px[0]).round() as i64,
+        (a.centre_px[1] - b.centre_px[1]).round() as i64,
+    ];
+    [
+        i64::from(b.bbox.u0) + s[0] - i64::from(a.bbox.u0),
+        i64::from(b.bbox.v0) + s[1] - i64::from(a.bbox.v0),
+    ]
 }
 
 /// How much `b` differs from `a`: the fewest pixels set in exactly one of them, over the
@@ -130,13 +158,7 @@ pub fn deviation(a: &Silhouette, b: &Silhouette) -> f64 {
     if b.area_px == 0 {
         return 1.0;
     }
-    // b's mask pixel (i, j) lies at image (b.u0 + s + i); in a's mask at (b.u0 + s - a.u0 + i)
-    let s = [
-        (a.centre_px[0] - b.centre_px[0]).round() as i64,
-        (a.centre_px[1] - b.centre_px[1]).round() as i64,
-    ];
-    let dx = i64::from(b.bbox.u0) + s[0] - i64::from(a.bbox.u0);
-    let dy = i64::from(b.bbox.v0) + s[1] - i64::from(a.bbox.v0);
+    let [dx, dy] = centroid_offset(a, b);
     let mut best = u32::MAX;
     for ey in -1..=1 {
         for ex in -1..=1 {
