@@ -176,6 +176,9 @@ enum Command {
         /// Seed; image i of a seed is the same whatever the count.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Index of the first image (to write again one that `evaluate-vision` reported).
+        #[arg(long, default_value_t = 0)]
+        first: u64,
         /// Output directory (created when missing).
         #[arg(long)]
         out: PathBuf,
@@ -313,6 +316,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::SimImages {
             count,
             seed,
+            first,
             out,
             config,
             parts,
@@ -322,7 +326,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 parts,
                 ..Default::default()
             };
-            cli::sim_images::run(&cell, params, count, seed, &out)
+            cli::sim_images::run(&cell, params, first..first + count as u64, seed, &out)
         }
     }
 }

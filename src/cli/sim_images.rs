@@ -9,11 +9,11 @@ use anyhow::Context;
 use pickcell::cell::Cell;
 use pickcell::sim::light_table::{LightTableSim, SimParams};
 
-/// Writes images `0..count` of `seed` into `out` (created when missing).
+/// Writes images `indices` of `seed` into `out` (created when missing).
 pub fn run(
     cell: &Cell,
     params: SimParams,
-    count: usize,
+    indices: std::ops::Range<u64>,
     seed: u64,
     out: &Path,
 ) -> anyhow::Result<ExitCode> {
@@ -21,9 +21,10 @@ pub fn run(
         .with_context(|| format!("{}: cannot create the output directory", out.display()))?;
     let started = Instant::now();
     let sim = LightTableSim::new(cell, params).context("the light-table simulation")?;
-    let bar = super::progress::bar("simulated images", count);
-    for index in 0..count {
-        let img = sim.image(seed, index as u64);
+    let count = indices.end.saturating_sub(indices.start);
+    let bar = super::progress::bar("simulated images", count as usize);
+    for (done, index) in indices.enumerate() {
+        let img = sim.image(seed, index);
         let name = format!("sim_{index:04}");
         let png = out.join(format!("{name}.png"));
         image::GrayImage::from_raw(img.width_px, img.height_px, img.pixels)
@@ -34,7 +35,7 @@ pub fn run(
         let text = serde_json::to_string_pretty(&img.truth)?;
         std::fs::write(&json, text + "\n")
             .with_context(|| format!("{}: cannot write the ground truth", json.display()))?;
-        bar.set_position(index as u64 + 1);
+        bar.set_position(done as u64 + 1);
     }
     bar.finish_and_clear();
     println!(
