@@ -52,13 +52,40 @@ pub struct PartOutcome {
     pub edge_deviation_px: Option<f64>,
     /// The holes' mismatch of a correct identification (over the tolerances).
     pub hole_mismatch: Option<f64>,
+    /// The outline's largest local offset of a correct identification, pixels, and the
+    /// blob's length over the render's, minus 1.
+    pub local_offset_px: Option<f64>,
+    pub length_excess: Option<f64>,
+    /// The share of a correct identification's render hidden by a wall.
+    pub hidden_fraction: Option<f64>,
+    pub wall_clearance_m: Option<f64>,
     /// For a part in a stable pose, the rendered deviation of its true pose in the object
     /// that covers it, and the smallest of the other rendered poses whose holes agree (how far
     /// apart the matcher saw the right and the nearest wrong pose).
     pub true_pose_deviation: Option<f64>,
     pub other_pose_deviation: Option<f64>,
-    /// The outline's mean offset of the true pose's render, pixels.
+    /// The outline's mean and largest local offset of the true pose's render, pixels.
     pub true_pose_edge_px: Option<f64>,
+    pub true_pose_local_px: Option<f64>,
+}
+
+/// How well an identification's render matched its blob (see [`crate::vision::perceive::PoseScore`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MatchQuality {
+    pub deviation: f64,
+    pub edge_deviation_px: f64,
+    pub local_offset_px: f64,
+    pub length_excess: f64,
+    pub hidden_fraction: f64,
+    pub wall_clearance_m: f64,
+    pub hole_mismatch: f64,
+}
+
+/// An identification that matches no true part within tolerance.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FalsePose {
+    pub stable_pose: usize,
+    pub quality: MatchQuality,
 }
 
 /// The outcome of every true part of one image, and the false identifications.
@@ -69,8 +96,8 @@ pub struct ImageScore {
     pub parts: Vec<PartOutcome>,
     /// Identified objects that match no true part within tolerance.
     pub false_identifications: usize,
-    /// Their stable poses and deviations.
-    pub false_poses: Vec<(usize, f64, f64, f64)>,
+    /// Their stable poses and match quality.
+    pub false_poses: Vec<FalsePose>,
 }
 
 /// A correct identification's errors and match quality.
@@ -79,9 +106,7 @@ struct Correct {
     position_m: f64,
     yaw_rad: f64,
     rotation_rad: f64,
-    deviation: f64,
-    edge_px: f64,
-    holes: f64,
+    quality: MatchQuality,
 }
 
 /// Scores `scene` against `truth`; `labels` is the truth's part label image (`1 + i` for
@@ -113,6 +138,23 @@ pub fn score_image(
         else {
             continue;
         };
+        let score = o
+            .scores
+            .iter()
+            .find(|s| s.pose == *stable_pose && s.rendered);
+        let quality = MatchQuality {
+            deviation: *deviation,
+            edge_deviation_px: *edge_deviation_px,
+            local_offset_px: score.map_or(f64::NAN, |s| s.local_offset_px),
+            length_excess: score.map_or(f64::NAN, |s| s.length_excess),
+            hidden_fraction: score.map_or(f64::NAN, |s| s.hidden_fraction),
+            wall_clearance_m: score.map_or(f64::NAN, |s| s.wall_clearance_m),
+            hole_mismatch: score.map_or(f64::NAN, |s| s.hole_mismatch),
+        };
+        let false_pose = FalsePose {
+            stable_pose: *stable_pose,
+            quality,
+        };
         let nearest = true_poses
             .iter()
             .enumerate()
@@ -122,14 +164,9 @@ pub fn score_image(
                 let db = (b.1.translation.vector - t_base_part.translation.vector).norm();
                 da.total_cmp(&db)
             });
-        let holes = o
-            .scores
-            .iter()
-            .find(|s| s.pose == *stable_pose && s.rendered)
-            .map_or(f64::NAN, |s| s.hole_mismatch);
         let Some((i, t)) = nearest else {
             false_ids += 1;
-            false_poses.push((*stable_pose, *deviation, *edge_deviation_px, holes));
+            false_poses.push(false_pose);
             continue;
         };
         let dp = (t.translation.vector - t_base_part.translation.vector).norm();
@@ -143,13 +180,11 @@ pub fn score_image(
                 position_m: dp,
                 yaw_rad: yaw,
                 rotation_rad: rot,
-                deviation: *deviation,
-                edge_px: *edge_deviation_px,
-                holes,
+                quality,
             });
         } else {
             false_ids += 1;
-            false_poses.push((*stable_pose, *deviation, *edge_deviation_px, holes));
+            false_poses.push(false_pose);
             false_of_part[i] = true;
         }
     }
@@ -191,10 +226,9 @@ pub fn score_image(
                     .map(|s| s.deviation)
                     .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.min(d))))
             };
-            let true_edge = scores
+            let true_render = scores
                 .iter()
-                .find(|s| s.rendered && Some(s.pose) == p.stable_pose)
-                .map(|s| s.edge_deviation_px);
+                .find(|s| s.rendered && Some(s.pose) == p.stable_pose);
             let (true_dev, other_dev) = if p.stable_pose.is_some() {
                 (rendered(true), rendered(false))
             } else {
@@ -225,12 +259,17 @@ pub fn score_image(
                 position_error_m: correct[i].map(|c| c.position_m),
                 yaw_error_rad: correct[i].map(|c| c.yaw_rad),
                 rotation_error_rad: correct[i].map(|c| c.rotation_rad),
-                deviation: correct[i].map(|c| c.deviation),
-                edge_deviation_px: correct[i].map(|c| c.edge_px),
-                hole_mismatch: correct[i].map(|c| c.holes),
+                deviation: correct[i].map(|c| c.quality.deviation),
+                edge_deviation_px: correct[i].map(|c| c.quality.edge_deviation_px),
+                hole_mismatch: correct[i].map(|c| c.quality.hole_mismatch),
+                local_offset_px: correct[i].map(|c| c.quality.local_offset_px),
+                length_excess: correct[i].map(|c| c.quality.length_excess),
+                hidden_fraction: correct[i].map(|c| c.quality.hidden_fraction),
+                wall_clearance_m: correct[i].map(|c| c.quality.wall_clearance_m),
                 true_pose_deviation: true_dev,
                 other_pose_deviation: other_dev,
-                true_pose_edge_px: true_edge,
+                true_pose_edge_px: true_render.map(|s| s.edge_deviation_px),
+                true_pose_local_px: true_render.map(|s| s.local_offset_px),
             }
         })
         .collect();

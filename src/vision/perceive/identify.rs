@@ -23,7 +23,7 @@ use super::render_check::{RefineGoal, RenderCheck};
 use super::{PerceptionParams, Reason};
 use crate::vision::TableView;
 use crate::vision::reference::{
-    BlobSummary, ReferenceDb, ReferenceEntry, Silhouette, centroid_offset,
+    BlobSummary, LookupTolerance, ReferenceDb, ReferenceEntry, Silhouette, centroid_offset,
 };
 
 /// Extra pixels around boxes when resampling, so a shifted silhouette is not cut.
@@ -51,6 +51,15 @@ pub struct PoseScore {
     pub deviation: f64,
     /// The XOR per outline pixel of the render: the outline's mean offset, pixels.
     pub edge_deviation_px: f64,
+    /// The largest mean offset of the outline over a short stretch, pixels (see
+    /// [`super::render_check::Refined::local_offset_px`]; 0 when not rendered).
+    pub local_offset_px: f64,
+    /// The blob's length over the render's, minus 1.
+    pub length_excess: f64,
+    /// The share of the render hidden by a wall (outside the table's inner area).
+    pub hidden_fraction: f64,
+    /// How far the part so placed stays inside the walls, metres (negative: in a wall).
+    pub wall_clearance_m: f64,
     /// How far the render's centroid (metres) and axis (radians) are from the blob's.
     pub residual: (f64, f64),
     /// Whether the part was rendered at `placement` (the close contenders are).
@@ -90,6 +99,7 @@ pub(crate) fn identify(
     params: &PerceptionParams,
     check: &RenderCheck,
     mask: &LocalMask,
+    cut: bool,
 ) -> (BlobVerdict, Vec<PoseScore>, Vec<[f64; 2]>) {
     let Some(m) = mask.moments() else {
         return (
@@ -119,7 +129,18 @@ pub(crate) fn identify(
     };
     // best entry per pose by coarse deviation
     let mut best: Vec<Option<(f64, usize)>> = vec![None; db.poses.len()];
-    for id in db.candidates(&summary) {
+    // a blob cut by a wall is smaller than its part and centred off it: look further
+    let tolerance = if cut {
+        let hidden_px =
+            params.max_hidden_fraction * f64::from(summary.width_px.max(summary.height_px));
+        LookupTolerance {
+            centre_px: db.tolerance.centre_px + hidden_px,
+            box_px: db.tolerance.box_px + 2.0 * hidden_px,
+        }
+    } else {
+        db.tolerance
+    };
+    for id in db.candidates_within(&summary, &tolerance) {
         let e = &db.entries[id];
         let dev = coarse_deviation(&nominal, &e.silhouette);
         let slot = &mut best[usize::from(e.pose)];
@@ -167,6 +188,10 @@ pub(crate) fn identify(
             s.placement = r.placement;
             s.deviation = r.deviation;
             s.edge_deviation_px = r.edge_deviation_px;
+            s.local_offset_px = r.local_offset_px;
+            s.length_excess = r.length_excess;
+            s.hidden_fraction = r.hidden_fraction;
+            s.wall_clearance_m = r.wall_clearance_m;
             s.residual = r.residual;
             s.rendered = true;
             s.hole_mismatch = hole_mismatch(
@@ -179,6 +204,8 @@ pub(crate) fn identify(
             .unwrap_or(f64::INFINITY);
             s.holes_agree = s.hole_mismatch <= 1.0;
             s.accepted = s.holes_agree
+                && r.hidden_fraction <= params.max_hidden_fraction
+                && r.wall_clearance_m >= -params.wall_tolerance_m
                 && r.deviation <= params.max_deviation_of(s.pose)
                 && r.edge_deviation_px <= params.max_edge_deviation_px
                 && r.residual.0 <= params.converged_m
@@ -333,6 +360,10 @@ fn score_pose(
         entry_deviation: deviation,
         deviation,
         edge_deviation_px: f64::INFINITY,
+        local_offset_px: f64::INFINITY,
+        length_excess: f64::INFINITY,
+        hidden_fraction: 0.0,
+        wall_clearance_m: f64::INFINITY,
         residual: (f64::INFINITY, f64::INFINITY),
         rendered: false,
         // the holes are compared on the rendered silhouette: an entry is seen from up to half

@@ -3,6 +3,7 @@
 //! Observed blobs (from the segmentation's runs) and reference silhouettes (from their bit
 //! masks) go through the same code, so both are measured alike.
 
+use super::objects::InnerArea;
 use crate::vision::reference::Silhouette;
 use crate::vision::segment::{Mono8Image, Run};
 
@@ -198,6 +199,27 @@ impl LocalMask {
             height: h,
             set,
         })
+    }
+
+    /// The pixels inside `area`, and how many were outside.
+    pub fn clipped(&self, area: &InnerArea) -> (LocalMask, usize) {
+        let mut out = self.clone();
+        let (u1, v1) = (self.u0 + self.width as i64, self.v0 + self.height as i64);
+        if area.contains_box(self.u0, self.v0, u1, v1) {
+            return (out, 0);
+        }
+        let mut hidden = 0;
+        for (k, s) in out.set.iter_mut().enumerate() {
+            let (u, v) = (
+                self.u0 + (k % self.width) as i64,
+                self.v0 + (k / self.width) as i64,
+            );
+            if *s && !area.contains(u, v) {
+                *s = false;
+                hidden += 1;
+            }
+        }
+        (out, hidden)
     }
 
     /// The same pixels with `pad` more unset pixels around.

@@ -40,6 +40,7 @@ use crate::vision::render::Renderer;
 use crate::vision::segment::{Mono8Image, Segmentation, segment};
 use identify::Views;
 use local_mask::LocalMask;
+use objects::InnerArea;
 
 /// The ring around a blob's box whose grey levels give its local backlight, pixels.
 const RING_PX: usize = 6;
@@ -87,6 +88,13 @@ pub struct PerceptionParams {
     pub touching_gap_m: f64,
     /// Height to which obstacles are extruded.
     pub obstacle_height_m: f64,
+    /// A part by a wall is identified only when at most this share of its rendered
+    /// silhouette lies outside the inner area (hidden in the wall's image).
+    pub max_hidden_fraction: f64,
+    /// How far an identified part may seem to reach into a wall, metres (the localisation
+    /// error): a part leaning on a wall can show a stable pose's silhouette where its high
+    /// end is hidden, but that pose, lying flat there, would stand in the wall.
+    pub wall_tolerance_m: f64,
 }
 
 impl Default for PerceptionParams {
@@ -108,6 +116,8 @@ impl Default for PerceptionParams {
             tangled_area_factor: 1.25,
             touching_gap_m: 0.0005,
             obstacle_height_m: 0.03,
+            max_hidden_fraction: 0.2,
+            wall_tolerance_m: 0.0002,
         }
     }
 }
@@ -224,7 +234,14 @@ fn touching_gap_px(view: &TableView, gap_m: f64) -> u32 {
 /// Without markers: every blob on the nominal table area is an obstacle, placed through the
 /// nominal camera pose.
 fn unplaced_objects(seg: &Segmentation, model: &PerceptionModel) -> Vec<SceneObject> {
-    objects_on_table(seg, model, &model.nominal, &[], |_, _, _, _| {
+    let area = InnerArea::new(
+        &model.nominal,
+        model.inner_size_m,
+        &model.markers,
+        seg.width,
+        seg.height,
+    );
+    objects_on_table(seg, model, &model.nominal, &area, &[], |_, _, _, _| {
         (
             BlobVerdict::Rejected(Reason::NoMarkers),
             Vec::new(),
@@ -233,18 +250,19 @@ fn unplaced_objects(seg: &Segmentation, model: &PerceptionModel) -> Vec<SceneObj
     })
 }
 
-/// The objects of `seg` on the table seen through `view` (blobs `skip_labels` left out, dust
-/// smaller than the minimum area dropped), each classified by
+/// The objects of `seg` on the table seen through `view`, in `area` (blobs `skip_labels`
+/// left out, dust smaller than the minimum area dropped), each classified by
 /// `classify(index, blobs, mask, table-plane area)`.
 fn objects_on_table(
     seg: &Segmentation,
     model: &PerceptionModel,
     view: &TableView,
+    area: &InnerArea,
     skip_labels: &[u32],
     mut classify: impl FnMut(usize, &[objects::TableBlob], &LocalMask, f64) -> Classified,
 ) -> Vec<SceneObject> {
     let params = model.params;
-    let blobs = objects::table_blobs(seg, view, model.inner_size_m, skip_labels);
+    let blobs = objects::table_blobs(seg, area, skip_labels);
     let mut out = Vec::new();
     for (i, blob) in blobs.iter().enumerate() {
         let mask = LocalMask::from_runs(blob.runs.iter(), blob.bbox, 1);
@@ -320,10 +338,19 @@ pub fn perceive_objects(
             t_table_camera: db.t_base_table.inverse() * db.t_base_camera,
         },
     };
+    let area = InnerArea::new(
+        view,
+        model.inner_size_m,
+        &model.markers,
+        seg.width,
+        seg.height,
+    );
     let check = render_check::RenderCheck {
         renderer: model.renderer,
         mesh: model.mesh,
         view: *view,
+        area: &area,
+        inner_size_m: model.inner_size_m,
     };
     let largest_part_m2 = db
         .poses
@@ -335,9 +362,10 @@ pub fn perceive_objects(
         seg,
         model,
         view,
+        &area,
         marker_labels,
         |i, blobs, mask, area_m2| {
-            if blobs[i].cut {
+            if blobs[i].at_border {
                 (
                     BlobVerdict::Rejected(Reason::OnWall),
                     Vec::new(),
@@ -352,12 +380,22 @@ pub fn perceive_objects(
                     Vec::new(),
                 )
             } else {
-                // the outline against the local backlight; the mask stays 1 px clear of its box
+                // the outline against the local backlight, inside the area (a part by a wall
+                // would grow into the wall's image); the mask stays 1 px clear of its box
                 let local = mask
                     .rethreshold(img, RING_PX, seg.threshold.level)
-                    .map(|l| l.padded(1))
+                    .map(|l| l.clipped(&area).0.padded(1))
                     .unwrap_or_else(|| mask.clone());
-                identify::identify(db, &views, params, &check, &local)
+                let (verdict, scores, holes) =
+                    identify::identify(db, &views, params, &check, &local, blobs[i].cut);
+                // a part by a wall that no pose explains is reported as on the wall
+                let verdict = match verdict {
+                    BlobVerdict::Rejected(Reason::NotSettled) if blobs[i].cut => {
+                        BlobVerdict::Rejected(Reason::OnWall)
+                    }
+                    v => v,
+                };
+                (verdict, scores, holes)
             }
         },
     )

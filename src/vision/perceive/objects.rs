@@ -11,10 +11,14 @@ use nalgebra::Vector2;
 
 use crate::geometry::hull2d::convex_hull_2d;
 use crate::vision::TableView;
+use crate::vision::markers::MarkerLayout;
 use crate::vision::segment::{Run, Segmentation};
 
 /// The floor rectangle is shrunk by this before clipping, metres.
 const CLIP_INSET_M: f64 = 0.001;
+/// The markers' discs are grown by this before clipping, pixels (the blur and the mount's
+/// residual).
+const MARKER_MARGIN_PX: f64 = 2.0;
 /// Points per side of the floor rectangle when projecting it.
 const SIDE_SAMPLES: usize = 64;
 
@@ -25,35 +29,169 @@ pub(crate) struct TableBlob {
     pub area_px: u64,
     /// `[u_min, v_min, u_max, v_max]`, inclusive.
     pub bbox: [u32; 4],
-    /// It reached the edge of the inner area (a wall) or the image border.
+    /// Part of the dark region it belongs to lies outside the inner area: it touches a wall
+    /// (or reaches within [`CLIP_INSET_M`] of one), and only the inner part is seen.
     pub cut: bool,
+    /// It reaches the image border: what lies beyond is not seen at all.
+    pub at_border: bool,
 }
 
-/// The blobs of `seg` except `skip_labels`, clipped to the inner area of a table of
-/// `inner_size_m` seen through `view`.
-pub(crate) fn table_blobs(
-    seg: &Segmentation,
-    view: &TableView,
-    inner_size_m: [f64; 2],
-    skip_labels: &[u32],
-) -> Vec<TableBlob> {
-    let rows = row_spans(view, inner_size_m, seg.width, seg.height);
-    let mut clipped: Vec<(Run, bool)> = Vec::new();
-    for r in &seg.runs {
-        if skip_labels.contains(&r.label) {
-            continue;
-        }
-        let Some(&Some((lo, hi))) = rows.get(r.v as usize) else {
-            continue;
-        };
-        let (u0, u1) = (r.u0.max(lo), r.u1.min(hi));
-        if u0 < u1 {
-            let edge = u0 == 0 || u1 == seg.width || r.v == 0 || r.v + 1 == seg.height;
-            let cut = u0 != r.u0 || u1 != r.u1 || edge;
-            clipped.push((Run { u0, u1, ..*r }, cut));
+/// What of the table the camera sees: for every image row, the columns `[lo, hi)` whose pixel
+/// centres see the inner floor (shrunk by [`CLIP_INSET_M`]), less the markers' discs (grown
+/// by [`MARKER_MARGIN_PX`]). A part touching a wall or a marker merges with its image; cut to
+/// this area, it becomes an object of its own with a hidden part.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct InnerArea {
+    rows: Vec<Option<(u32, u32)>>,
+    /// The markers' discs: centre and radius, pixels.
+    discs: Vec<([f64; 2], f64)>,
+}
+
+impl InnerArea {
+    /// The inner area of a table of `inner_size_m` with `markers`, seen through `view` in a
+    /// `w` x `h` image (empty when the floor's outline does not project).
+    pub fn new(
+        view: &TableView,
+        inner_size_m: [f64; 2],
+        markers: &MarkerLayout,
+        w: u32,
+        h: u32,
+    ) -> InnerArea {
+        let discs = markers
+            .centres_table_m
+            .iter()
+            .filter_map(|c| {
+                let centre = view.table_to_pixel([c[0], c[1], 0.0])?;
+                let radius = (0..16)
+                    .filter_map(|k| {
+                        let a = f64::from(k) * std::f64::consts::TAU / 16.0;
+                        let r = markers.radius_m;
+                        let p =
+                            view.table_to_pixel([c[0] + r * a.cos(), c[1] + r * a.sin(), 0.0])?;
+                        Some((p[0] - centre[0]).hypot(p[1] - centre[1]))
+                    })
+                    .fold(0.0, f64::max);
+                (radius.is_finite() && radius > 0.0).then_some((centre, radius + MARKER_MARGIN_PX))
+            })
+            .collect();
+        InnerArea {
+            rows: row_spans(view, inner_size_m, w, h),
+            discs,
         }
     }
-    label_runs(&clipped, seg.height)
+
+    /// Whether image pixel `(u, v)` sees the inner floor, off the markers.
+    pub fn contains(&self, u: i64, v: i64) -> bool {
+        let in_row = usize::try_from(v)
+            .ok()
+            .and_then(|v| self.rows.get(v))
+            .and_then(|r| *r)
+            .is_some_and(|(lo, hi)| u >= i64::from(lo) && u < i64::from(hi));
+        let (x, y) = (u as f64 + 0.5, v as f64 + 0.5);
+        in_row
+            && self
+                .discs
+                .iter()
+                .all(|(c, r)| (x - c[0]).hypot(y - c[1]) > *r)
+    }
+
+    /// Whether every pixel of the box `[u0, u1) x [v0, v1)` is inside (a quick test that
+    /// spares the per-pixel one for the many renders far from walls and markers).
+    pub fn contains_box(&self, u0: i64, v0: i64, u1: i64, v1: i64) -> bool {
+        let rows_inside = (v0..v1).all(|v| {
+            usize::try_from(v)
+                .ok()
+                .and_then(|v| self.rows.get(v))
+                .and_then(|r| *r)
+                .is_some_and(|(lo, hi)| u0 >= i64::from(lo) && u1 <= i64::from(hi))
+        });
+        // a disc is clear of the box when its centre is farther than its radius from it
+        let clear = |(c, r): &([f64; 2], f64)| {
+            let dx = (f64::from(u0 as i32) - c[0])
+                .max(c[0] - f64::from(u1 as i32))
+                .max(0.0);
+            let dy = (f64::from(v0 as i32) - c[1])
+                .max(c[1] - f64::from(v1 as i32))
+                .max(0.0);
+            dx.hypot(dy) > *r
+        };
+        rows_inside && self.discs.iter().all(clear)
+    }
+
+    /// The column intervals `[a, b)` of row `v` inside, in order.
+    fn spans(&self, v: u32) -> Vec<(u32, u32)> {
+        let Some((lo, hi)) = self.rows.get(v as usize).copied().flatten() else {
+            return Vec::new();
+        };
+        let y = f64::from(v) + 0.5;
+        // the discs' columns on this row (pixel centres inside), sorted
+        let mut holes: Vec<(u32, u32)> = self
+            .discs
+            .iter()
+            .filter_map(|(c, r)| {
+                let dy = y - c[1];
+                let half = (r * r - dy * dy).sqrt();
+                (half.is_finite()).then(|| {
+                    let a = (c[0] - half - 0.5).ceil().max(0.0) as u32;
+                    let b = ((c[0] + half - 0.5).floor() + 1.0).max(0.0) as u32;
+                    (a, b)
+                })
+            })
+            .collect();
+        holes.sort_unstable();
+        let mut out = Vec::new();
+        let mut start = lo;
+        for (a, b) in holes {
+            if a > start {
+                out.push((start, a.min(hi)));
+            }
+            start = start.max(b);
+        }
+        if start < hi {
+            out.push((start, hi));
+        }
+        out.retain(|(a, b)| a < b);
+        out
+    }
+}
+
+/// The blobs of `seg` except `skip_labels`, clipped to `area`. A blob is cut when any pixel of
+/// the dark region it was part of lies outside: a part touching a wall or a marker merges
+/// with its image into one region, and a part that reaches past the inset by itself is cut
+/// too.
+pub(crate) fn table_blobs(
+    seg: &Segmentation,
+    area: &InnerArea,
+    skip_labels: &[u32],
+) -> Vec<TableBlob> {
+    let labels = seg.runs.iter().map(|r| r.label as usize).max().unwrap_or(0);
+    let mut outside = vec![false; labels + 1];
+    let mut clipped: Vec<(Run, bool)> = Vec::new();
+    let mut row_v = u32::MAX;
+    let mut spans = Vec::new();
+    for r in &seg.runs {
+        if r.v != row_v {
+            row_v = r.v;
+            spans = area.spans(r.v);
+        }
+        let mut inside_px = 0;
+        for &(lo, hi) in &spans {
+            let (u0, u1) = (r.u0.max(lo), r.u1.min(hi));
+            if u0 < u1 {
+                inside_px += u1 - u0;
+                if !skip_labels.contains(&r.label) {
+                    let border = u0 == 0 || u1 == seg.width || r.v == 0 || r.v + 1 == seg.height;
+                    clipped.push((Run { u0, u1, ..*r }, border));
+                }
+            }
+        }
+        outside[r.label as usize] |= inside_px < r.u1 - r.u0;
+    }
+    let runs: Vec<(Run, bool, bool)> = clipped
+        .into_iter()
+        .map(|(r, border)| (r, outside[r.label as usize] || border, border))
+        .collect();
+    label_runs(&runs, seg.height)
 }
 
 /// Whether another blob comes within `gap_px` empty pixels of blob `i` (along a row, a column
@@ -170,7 +308,7 @@ fn row_spans(view: &TableView, inner_size_m: [f64; 2], w: u32, h: u32) -> Vec<Op
 }
 
 /// 8-connected components of runs given in raster order.
-fn label_runs(runs: &[(Run, bool)], height: u32) -> Vec<TableBlob> {
+fn label_runs(runs: &[(Run, bool, bool)], height: u32) -> Vec<TableBlob> {
     let n = runs.len();
     let mut parent: Vec<usize> = (0..n).collect();
     fn find(p: &mut [usize], mut i: usize) -> usize {
@@ -182,7 +320,7 @@ fn label_runs(runs: &[(Run, bool)], height: u32) -> Vec<TableBlob> {
     }
     // row starts
     let mut start = vec![n; height as usize + 1];
-    for (i, (r, _)) in runs.iter().enumerate().rev() {
+    for (i, (r, _, _)) in runs.iter().enumerate().rev() {
         start[r.v as usize] = i;
     }
     for v in (0..height as usize).rev() {
@@ -210,7 +348,7 @@ fn label_runs(runs: &[(Run, bool)], height: u32) -> Vec<TableBlob> {
     }
     let mut index = vec![usize::MAX; n];
     let mut out: Vec<TableBlob> = Vec::new();
-    for (i, &(r, cut)) in runs.iter().enumerate() {
+    for (i, &(r, cut, border)) in runs.iter().enumerate() {
         let root = find(&mut parent, i);
         if index[root] == usize::MAX {
             index[root] = out.len();
@@ -219,6 +357,7 @@ fn label_runs(runs: &[(Run, bool)], height: u32) -> Vec<TableBlob> {
                 area_px: 0,
                 bbox: [u32::MAX, u32::MAX, 0, 0],
                 cut: false,
+                at_border: false,
             });
         }
         let b = &mut out[index[root]];
@@ -231,6 +370,7 @@ fn label_runs(runs: &[(Run, bool)], height: u32) -> Vec<TableBlob> {
             b.bbox[3].max(r.v),
         ];
         b.cut |= cut;
+        b.at_border |= border;
     }
     out
 }
@@ -265,7 +405,7 @@ pub(crate) fn obstacle_outline(blob: &TableBlob, view: &TableView, height_m: f64
 mod tests {
     use super::*;
 
-    fn run(v: u32, u0: u32, u1: u32) -> (Run, bool) {
+    fn run(v: u32, u0: u32, u1: u32) -> (Run, bool, bool) {
         (
             Run {
                 v,
@@ -273,6 +413,7 @@ mod tests {
                 u1,
                 label: 1,
             },
+            false,
             false,
         )
     }
@@ -286,6 +427,7 @@ mod tests {
                 bbox: [u0, v, u1 - 1, v],
                 runs,
                 cut: false,
+                at_border: false,
             }
         };
         // a gap of 2 pixels between columns 5 and 8 (6 and 7 empty), then one of 4 rows
