@@ -62,6 +62,7 @@ pub(crate) struct Detection {
     pub label: u32,
     pub area: u64,
     pub centre_px: [f64; 2],
+    pub source: super::MarkerSource,
 }
 
 /// Binary moments of a blob from its runs: centroid and covariance of its pixel centres.
@@ -166,6 +167,7 @@ pub(crate) fn detect(
             label: b.label,
             area: b.area,
             centre_px,
+            source: super::MarkerSource::Blob,
         })
     })
 }

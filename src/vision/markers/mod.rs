@@ -7,7 +7,9 @@
 //! nominal mount projects the markers ([`detect`]: round, filled, of the disc's size),
 //! measures their centres to sub-pixel accuracy from the grey levels, fits the homography and
 //! the camera pose ([`pose`]), corrects the centres for the perspective bias of a disc's
-//! centroid, and fits again.
+//! centroid, and fits again. A marker merged with a part touching it (one blob, of the
+//! wrong size and shape) is recovered from the visible part of its rim ([`rim`]) when
+//! enough of it is seen; such a marker says so ([`MarkerSource::Rim`]).
 //!
 //! Accuracy on rendered frames (anti-aliased, blurred, vignetted, noisy, exposure 0.7-1.2,
 //! mount off by up to 3 mm and 1 degree; `tests/markers.rs`, `benches/peers/marker_peer.py`):
@@ -20,6 +22,7 @@
 pub mod detect;
 mod error;
 pub mod pose;
+pub mod rim;
 
 use nalgebra::{Isometry3, Matrix3};
 
@@ -37,6 +40,12 @@ use crate::vision::segment::{Mono8Image, Segmentation};
 /// centres are good to a few hundredths of a pixel; a blob wrongly taken for a marker, or
 /// intrinsics that do not fit, give pixels.
 pub const MAX_RMS_PX: f64 = 0.5;
+
+/// The bound on a recovered marker's distance to the pose's projection when the pose has
+/// redundancy, pixels: recovered centres are measured within about 0.1 px of the truth and
+/// the fit leaves them within 0.03 px (500 simulated frames); a part's outline taken for
+/// the rim would leave more.
+pub const MAX_RECOVERED_RESIDUAL_PX: f64 = 0.1;
 
 /// Where the markers are on the table.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,6 +66,23 @@ impl MarkerLayout {
     }
 }
 
+/// How a marker's centre was measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MarkerSource {
+    /// Its own disc-shaped blob: the grey-level centroid ([`detect`]).
+    Blob,
+    /// Recovered from the visible part of its rim, in a blob it shares with a part
+    /// touching it ([`rim`]).
+    Rim {
+        /// The shared blob's label (it stays an object for perception).
+        merged_label: u32,
+        /// Fraction of the rim seen (rays with a rim point on the fitted disc).
+        rim_fraction: f64,
+        /// Rms distance of those rim points to the fitted disc, pixels.
+        rim_rms_px: f64,
+    },
+}
+
 /// One marker found in the image.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Marker {
@@ -66,12 +92,23 @@ pub struct Marker {
     /// [`crate::vision::PinholeCamera::project`]): the grey-level centroid, corrected for the
     /// perspective bias.
     pub centre_px: [f64; 2],
-    /// Pixels of its blob.
+    /// Pixels of its blob (for a recovered marker: of the blob it shares with a part).
     pub area_px: u64,
-    /// Its blob's [`crate::vision::segment::Blob::label`] (so perception can skip it).
+    /// Its blob's [`crate::vision::segment::Blob::label`] (so perception can skip it); 0 (no
+    /// blob) for a marker recovered from its rim, whose blob is shared with a part and must
+    /// stay an object (an obstacle at least).
     pub blob_label: u32,
     /// Distance from `centre_px` to the fitted pose's projection of the marker centre.
     pub residual_px: f64,
+    /// Its own blob, or recovered from its rim.
+    pub source: MarkerSource,
+}
+
+impl Marker {
+    /// Whether the marker was recovered from the rim of a blob it shares with a part.
+    pub fn recovered(&self) -> bool {
+        matches!(self.source, MarkerSource::Rim { .. })
+    }
 }
 
 /// The markers of one frame and the camera pose they fix.
@@ -133,8 +170,42 @@ pub fn find_markers(
         ) else {
             continue;
         };
-        found[i] = detect::detect(img, seg, q, radius, area);
+        found[i] = detect::detect(img, seg, q, radius, area).or_else(|| {
+            let shape = rim::DiscShape::of(nominal, *c, layout.radius_m)?;
+            recover(img, seg, q, radius, &shape, area)
+        });
     }
+    let fit = fit_pose(&found, &near, layout, nominal);
+    let recovered =
+        |f: &Option<detect::Detection>| f.is_some_and(|d| d.source != MarkerSource::Blob);
+    if !found.iter().any(recovered) {
+        return fit;
+    }
+    let believed = fit.as_ref().is_ok_and(|f| {
+        f.markers
+            .iter()
+            .all(|m| !m.recovered() || m.residual_px <= MAX_RECOVERED_RESIDUAL_PX)
+    });
+    if believed {
+        return fit;
+    }
+    // a recovered marker the others contradict: the fit of the markers seen whole, if any
+    let whole = found.map(|f| f.filter(|d| d.source == MarkerSource::Blob));
+    match (fit, fit_pose(&whole, &near, layout, nominal)) {
+        (_, Ok(f)) => Ok(f),
+        (Err(e), Err(_)) | (Ok(_), Err(e)) => Err(e),
+    }
+}
+
+/// The pose fixed by the markers `found` (`near` their nominal projections, for the
+/// errors), as [`find_markers`] describes.
+fn fit_pose(
+    found: &[Option<detect::Detection>; 4],
+    near: &[Option<[f64; 2]>; 4],
+    layout: &MarkerLayout,
+    nominal: &TableView,
+) -> Result<MarkerFit, MarkerError> {
+    let cam = &nominal.camera;
     let missing: Vec<usize> = (0..4).filter(|&i| found[i].is_none()).collect();
     if missing.len() > 1 {
         return Err(MarkerError::Missing {
@@ -144,9 +215,11 @@ pub fn find_markers(
     }
     let seen: Vec<(usize, detect::Detection)> =
         (0..4).filter_map(|i| found[i].map(|f| (i, f))).collect();
+    let own_blob = |f: &detect::Detection| f.source == MarkerSource::Blob;
     for (a, (i, fi)) in seen.iter().enumerate() {
         for (j, fj) in &seen[a + 1..] {
-            if fi.label == fj.label {
+            // recovered markers share their blob with a part (two may share the walls')
+            if own_blob(fi) && own_blob(fj) && fi.label == fj.label {
                 return Err(MarkerError::Degenerate {
                     reason: format!("markers {i} and {j} are the same blob"),
                 });
@@ -222,8 +295,9 @@ pub fn find_markers(
             index: *i,
             centre_px: corrected[k],
             area_px: f.area,
-            blob_label: f.label,
+            blob_label: if own_blob(f) { f.label } else { 0 },
             residual_px: r[2 * k].hypot(r[2 * k + 1]),
+            source: f.source,
         })
         .collect();
     Ok(MarkerFit {
@@ -232,6 +306,34 @@ pub fn find_markers(
         view,
         homography,
         rms_px,
+    })
+}
+
+/// The marker nominally at `near_px` (searched within `radius_px`; `shape` and `area_px`
+/// of its nominal projection) recovered from its rim in a blob merged with a part
+/// ([`rim::recover`]).
+fn recover(
+    img: &Mono8Image,
+    seg: &Segmentation,
+    near_px: [f64; 2],
+    radius_px: f64,
+    shape: &rim::DiscShape,
+    area_px: f64,
+) -> Option<detect::Detection> {
+    let fit = rim::recover(img, seg, near_px, radius_px, shape, area_px)?;
+    let area = (fit.label as usize)
+        .checked_sub(1)
+        .and_then(|k| seg.blobs.get(k))
+        .map_or(0, |b| b.area);
+    Some(detect::Detection {
+        label: fit.label,
+        area,
+        centre_px: fit.centre_px,
+        source: MarkerSource::Rim {
+            merged_label: fit.label,
+            rim_fraction: fit.rim_fraction,
+            rim_rms_px: fit.rms_px,
+        },
     })
 }
 
