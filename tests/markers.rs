@@ -2,15 +2,18 @@
 //! off its nominal pose (seeded: up to 3 mm and 1 degree), anti-aliased (rendered at twice
 //! the resolution and box-averaged), blurred, vignetted, noisy and under- or over-exposed;
 //! the truth is the projection of the marker centres through the camera as it really was.
-//! Also: covered markers are reported missing by index, and no image makes it panic.
+//! Also: covered markers are reported missing by index, markers merged with a part are
+//! recovered from their rim (synthetic discs of known centre, simulated frames against the
+//! simulator's truth) or refused when too little of it is seen, and no image makes it panic.
 
 use std::sync::OnceLock;
 
 use nalgebra::Point2;
 use pickcell::cell::Cell;
 use pickcell::sim::frames::{self, MarkerFrame, render_real, supersampled_camera};
+use pickcell::sim::light_table::{LightTableSim, SimParams};
 use pickcell::sim::optics;
-use pickcell::vision::markers::{MarkerError, MarkerFit, MarkerLayout, find_markers};
+use pickcell::vision::markers::{MarkerError, MarkerFit, MarkerLayout, find_markers, rim};
 use pickcell::vision::render::Renderer;
 use pickcell::vision::segment::{Mono8Image, segment};
 use pickcell::vision::{PinholeCamera, TableView};
@@ -320,4 +323,130 @@ fn no_image_makes_it_panic() {
     assert!(find_markers(&img, &seg, &layout, &bad).is_err());
     // and the nominal pose finds them on the same frame
     assert!(find_markers(&img, &seg, &layout, &nominal).is_ok());
+}
+
+/// A backlit frame (`w` x `h`, backlight 200, dark 25, noise +-3 grey levels) with a dark
+/// disc of centre `c` and radius `r` and dark rectangles `bars` (`[u0, v0, u1, v1]`),
+/// anti-aliased by 4x4 supersampling, then blurred (3x3 binomial).
+fn synthetic(w: u32, h: u32, c: [f64; 2], r: f64, bars: &[[f64; 4]], seed: u64) -> Mono8Image {
+    let dark_at = |x: f64, y: f64| {
+        (x - c[0]).hypot(y - c[1]) <= r
+            || bars
+                .iter()
+                .any(|b| x >= b[0] && x <= b[2] && y >= b[1] && y <= b[3])
+    };
+    let mut cover = vec![0.0f64; (w * h) as usize];
+    for v in 0..h {
+        for u in 0..w {
+            let mut n = 0;
+            for j in 0..4 {
+                for i in 0..4 {
+                    let (x, y) = (
+                        f64::from(u) + (f64::from(i) + 0.5) / 4.0,
+                        f64::from(v) + (f64::from(j) + 0.5) / 4.0,
+                    );
+                    n += usize::from(dark_at(x, y));
+                }
+            }
+            cover[(v * w + u) as usize] = n as f64 / 16.0;
+        }
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let at = |u: i64, v: i64| {
+        cover[(v.clamp(0, h as i64 - 1) * w as i64 + u.clamp(0, w as i64 - 1)) as usize]
+    };
+    let k = [1.0, 2.0, 1.0];
+    let mut pixels = Vec::with_capacity((w * h) as usize);
+    for v in 0..h as i64 {
+        for u in 0..w as i64 {
+            let mut s = 0.0;
+            for (dj, kj) in k.iter().enumerate() {
+                for (di, ki) in k.iter().enumerate() {
+                    s += ki * kj * at(u + di as i64 - 1, v + dj as i64 - 1);
+                }
+            }
+            let g = 200.0 - 175.0 * s / 16.0 + rng.random_range(-3.0..3.0);
+            pixels.push(g.round().clamp(0.0, 255.0) as u8);
+        }
+    }
+    Mono8Image::new(w, h, pixels).unwrap()
+}
+
+/// `rim::recover` on a synthetic frame: the disc of radius 20 px near `(100, 100)`.
+fn recover_synthetic(c: [f64; 2], bars: &[[f64; 4]], seed: u64) -> Option<rim::RimFit> {
+    let r = 20.0;
+    let img = synthetic(200, 200, c, r, bars, seed);
+    let seg = segment(&img).unwrap();
+    let shape = rim::DiscShape::circle(r);
+    rim::recover(
+        &img,
+        &seg,
+        [100.0, 100.0],
+        40.0,
+        &shape,
+        std::f64::consts::PI * r * r,
+    )
+}
+
+#[test]
+fn a_disc_with_a_bar_over_its_rim_is_recovered_at_its_centre() {
+    // bars 12 px wide over a quarter to a third of the rim, from below, the side and a corner
+    let cases: [([f64; 2], [f64; 4]); 3] = [
+        ([100.3, 97.6], [70.0, 112.0, 160.0, 124.0]),
+        ([103.7, 101.2], [115.0, 80.0, 180.0, 92.0]),
+        ([96.1, 104.9], [60.0, 60.0, 84.0, 150.0]),
+    ];
+    for (k, (c, bar)) in cases.iter().enumerate() {
+        let fit = recover_synthetic(*c, &[*bar], 40 + k as u64)
+            .unwrap_or_else(|| panic!("case {k}: not recovered"));
+        let e = (fit.centre_px[0] - c[0]).hypot(fit.centre_px[1] - c[1]);
+        println!(
+            "case {k}: error {e:.4} px, rim {:.0} %, rms {:.3} px, scale {:.4}",
+            100.0 * fit.rim_fraction,
+            fit.rms_px,
+            fit.scale
+        );
+        assert!(e <= 0.1, "case {k}: centre {:?} vs {c:?}", fit.centre_px);
+        assert!(fit.rim_fraction < 0.9 && fit.rim_fraction >= rim::MIN_RIM_FRACTION);
+    }
+}
+
+#[test]
+fn a_disc_more_than_half_covered_or_a_ring_is_refused() {
+    let c = [100.4, 99.7];
+    // a wide bar over the lower 60 % of the disc
+    let wide = [50.0, 96.0, 150.0, 140.0];
+    assert_eq!(recover_synthetic(c, &[wide], 50), None);
+    // two bars crossing it, leaving two short arcs
+    let cross = [[60.0, 92.0, 140.0, 108.0], [92.0, 60.0, 108.0, 140.0]];
+    assert_eq!(recover_synthetic(c, &cross, 51), None);
+    // a disc alone is not merged with anything (detect takes it)
+    assert_eq!(recover_synthetic(c, &[], 52), None);
+}
+
+#[test]
+fn merged_markers_of_simulated_frames_are_recovered_near_the_truth() {
+    let cell = cell();
+    let sim = LightTableSim::new(cell, SimParams::default()).unwrap();
+    // seed 1: image 77 has markers 0 and 1 merged with parts (72 % and 56 % of their rims
+    // seen); image 340 has markers 0 and 1 merged with too little rim (41 %, 14 %)
+    let image = sim.image(1, 77);
+    let four = fit(&image.pixels).expect("markers 0 and 1 recovered");
+    assert_eq!(four.markers.len(), 4);
+    for m in &four.markers {
+        let t = image.truth.markers_px[m.index];
+        let e = (m.centre_px[0] - t[0]).hypot(m.centre_px[1] - t[1]);
+        println!(
+            "image 77 marker {}: {:?}, error {e:.4} px",
+            m.index, m.source
+        );
+        assert_eq!(m.recovered(), m.index < 2, "marker {}", m.index);
+        assert_eq!(m.blob_label == 0, m.recovered());
+        assert!(e <= 0.1, "marker {}: error {e} px", m.index);
+    }
+    let lost = sim.image(1, 340);
+    match fit(&lost.pixels) {
+        Err(MarkerError::Missing { markers, .. }) => assert_eq!(markers, vec![0, 1]),
+        other => panic!("image 340: expected markers 0 and 1 missing, got {other:?}"),
+    }
 }

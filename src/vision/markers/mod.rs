@@ -15,7 +15,10 @@
 //! mount off by up to 3 mm and 1 degree; `tests/markers.rs`, `benches/peers/marker_peer.py`):
 //! centres within 0.04 px of the true projections (rms 0.02 px; the thresholded blobs'
 //! centroids: 0.09 px), the pose reprojecting table points at 0-20 mm height within 0.03 px
-//! and mapping pixels back to them within 0.01 mm.
+//! and mapping pixels back to them within 0.01 mm. Recovered markers, on the simulator's
+//! frames (seed 1, 500 frames: 77 recovered; seed 2, 200 frames: 48; `examples/
+//! marker_recovery.rs`): mean 0.03 px, max 0.10 px off the truth, against mean 0.017 px and
+//! max 0.075 px for the markers seen whole.
 //!
 //! Nothing here panics on any image: a frame without usable markers is a [`MarkerError`].
 

@@ -29,6 +29,11 @@
 //! [`MAX_RIM_RMS_PX`], the scale is within [`MAX_SCALE_ERROR`], the disc's interior is all
 //! dark, and exactly one seed gives such a disc.
 //!
+//! The bounds come from the simulator (seed 1, 500 frames, and seed 2, 200): accepted fits
+//! had rms 0.05-0.11 px and centres within 0.10 px of the truth; refused fits with more rim
+//! than [`MIN_RIM_FRACTION`] but rms above 0.12 px (a part's outline running along the rim)
+//! were off by 0.2-2.6 px, and arcs under half the rim by up to 0.7 px even at low rms.
+//!
 //! The centre returned is, like [`super::detect`]'s, the centroid of the disc's image (the
 //! perspective correction of [`super::find_markers`] applies to both alike).
 
@@ -93,9 +98,8 @@ impl DiscShape {
         })
     }
 
-    /// A circle of radius `r_px` (for tests and cameras without a nominal view of the disc).
-    #[cfg(test)]
-    fn circle(r_px: f64) -> DiscShape {
+    /// A circle of radius `r_px` (a disc seen head-on without distortion: synthetic images).
+    pub fn circle(r_px: f64) -> DiscShape {
         let polar = (0..128)
             .map(|k| {
                 (
@@ -292,7 +296,7 @@ fn seeds(
             }
         }
     }
-    cands.sort_by(|a, b| b.0.cmp(&a.0));
+    cands.sort_by_key(|c| std::cmp::Reverse(c.0));
     let mut out: Vec<[f64; 2]> = Vec::new();
     for (_, p) in cands {
         let apart = out.iter().all(|q| (p[0] - q[0]).hypot(p[1] - q[1]) >= r_px);
