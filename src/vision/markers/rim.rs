@@ -45,8 +45,8 @@ pub const RAY_STEP_DEG: f64 = 2.0;
 /// Smallest fraction of the rays that give a rim point on the fitted disc: with less, a
 /// partial arc leaves the centre poorly fixed and a part's curved outline could pass.
 pub const MIN_RIM_FRACTION: f64 = 0.5;
-/// Largest rms distance of the inlier rim points to the fitted disc, pixels (clean rims:
-/// a few hundredths).
+/// Largest rms distance of the inlier rim points to the fitted disc, pixels (noise alone
+/// gives 0.03-0.1 px; more means a part's outline or halo is taken for rim).
 pub const MAX_RIM_RMS_PX: f64 = 0.12;
 /// Largest relative deviation of the fitted scale from the nominal projection's.
 pub const MAX_SCALE_ERROR: f64 = 0.06;
