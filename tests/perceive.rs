@@ -140,3 +140,75 @@ fn one_sided_silhouettes_equal_full_renders() {
         assert_eq!(differ, 0, "pose {pose}: {differ} pixels differ");
     }
 }
+
+/// Parts by a wall or touching a marker merge with its dark image; cut apart from it, they
+/// are identified on what of them is seen, while parts leaning on a wall (whose visible end
+/// can show a flat pose's silhouette) never are. Half the parts lean here.
+#[test]
+fn parts_by_walls_and_markers_are_identified_and_leaning_ones_never() {
+    let cell = cell();
+    let params = PerceptionParams::default();
+    let model = PerceptionModel::new(cell, db(), renderer(), &params);
+    let sim = LightTableSim::new(
+        cell,
+        SimParams {
+            leaning_fraction: 0.5,
+            ..SimParams::default()
+        },
+    )
+    .expect("simulator");
+    let (mut leaning, mut partly_hidden) = (0, 0);
+    for index in 0..24 {
+        let (image, labels) = sim.image_with_labels(21, index);
+        let img = Mono8Image::new(image.width_px, image.height_px, image.pixels).unwrap();
+        let scene = perceive(&img, &model).expect("a frame with backlight");
+        let score = score_image(&scene, &image.truth, &labels, &ScoreParams::default());
+        assert_eq!(
+            score.false_identifications, 0,
+            "image {index}: identified objects not in their true pose and place: {:?}",
+            score.false_poses
+        );
+        leaning += score
+            .parts
+            .iter()
+            .filter(|p| p.state == pickcell::sim::light_table::PartState::Leaning)
+            .count();
+        partly_hidden += score
+            .parts
+            .iter()
+            .filter(|p| p.outcome == "identified" && p.hidden_fraction.is_some_and(|h| h > 0.0))
+            .count();
+    }
+    assert!(leaning >= 30, "{leaning} leaning parts");
+    println!("{leaning} leaning, {partly_hidden} partly hidden identified");
+    assert!(
+        partly_hidden >= 3,
+        "{partly_hidden} partly hidden parts identified"
+    );
+    println!(
+        "{leaning} leaning parts, none identified; {partly_hidden} partly hidden parts identified"
+    );
+}
+
+/// Four images of seed 1 where a part leaning on a wall shows, where its high end is hidden,
+/// the silhouette of a flat stable pose (#0, #1, #7, #4) within the noise; lying flat there,
+/// that pose would stand 0.7-2.5 mm inside the wall, so it is refused (with the wall check
+/// off, each of the four is identified wrongly).
+#[test]
+fn a_leaning_part_is_not_taken_for_a_flat_pose_standing_in_the_wall() {
+    let cell = cell();
+    let params = PerceptionParams::default();
+    let model = PerceptionModel::new(cell, db(), renderer(), &params);
+    let sim = LightTableSim::new(cell, SimParams::default()).expect("simulator");
+    for index in [244, 282, 386, 484] {
+        let (image, labels) = sim.image_with_labels(1, index);
+        let img = Mono8Image::new(image.width_px, image.height_px, image.pixels).unwrap();
+        let scene = perceive(&img, &model).expect("a frame with backlight");
+        let score = score_image(&scene, &image.truth, &labels, &ScoreParams::default());
+        assert_eq!(
+            score.false_identifications, 0,
+            "image {index}: {:?}",
+            score.false_poses
+        );
+    }
+}

@@ -75,8 +75,9 @@ fn print_summary(image: &Path, scene: &pickcell::vision::perceive::Scene, took_s
     );
     match (&scene.markers, &scene.markers_error) {
         (Some(m), _) => println!(
-            "  markers: {} found, reprojection rms {:.3} px",
+            "  markers: {} found ({} recovered from their rim), reprojection rms {:.3} px",
             m.centres_px.iter().flatten().count(),
+            m.recovered.iter().filter(|r| **r).count(),
             m.rms_px
         ),
         (None, Some(e)) => println!("  {e}"),

@@ -5,7 +5,7 @@
 //! Colours: identified parts green (outline of the part rendered at the found pose, a cross at
 //! its origin, a line along its x axis, the stable pose number beside it); obstacles outlined
 //! by their reason: tangled red, on a wall orange, not settled magenta, similar-looking poses
-//! yellow, localisation failed blue, no markers grey; markers cyan crosses; holes found in a
+//! yellow, localisation failed blue, no markers grey; markers cyan crosses (turned 45 degrees for a marker recovered from its rim); holes found in a
 //! blob small white crosses.
 
 use image::RgbImage;
@@ -96,8 +96,19 @@ pub fn perception_picture(
         }
     }
     if let Some(m) = &scene.markers {
-        for c in m.centres_px.iter().flatten() {
-            cross(&mut canvas, *c, 8 * thick, thick, CYAN);
+        for (c, recovered) in m.centres_px.iter().zip(m.recovered) {
+            if let Some(c) = c {
+                // a marker recovered from its rim is drawn as a cross turned 45 degrees
+                let colour = CYAN;
+                let half = 8 * thick;
+                if recovered {
+                    let h = half as f64 * std::f64::consts::FRAC_1_SQRT_2;
+                    canvas.line([c[0] - h, c[1] - h], [c[0] + h, c[1] + h], thick, colour);
+                    canvas.line([c[0] - h, c[1] + h], [c[0] + h, c[1] - h], thick, colour);
+                } else {
+                    cross(&mut canvas, *c, half, thick, colour);
+                }
+            }
         }
     }
     canvas.image

@@ -129,7 +129,14 @@ pub(crate) fn identify(
     };
     // best entry per pose by coarse deviation
     let mut best: Vec<Option<(f64, usize)>> = vec![None; db.poses.len()];
-    // a blob cut by a wall is smaller than its part and centred off it: look further
+    // a blob cut by a wall or a marker is smaller than its part and centred off it: look
+    // further, and compare more poses (the hidden pixels count against every entry, and
+    // against each differently; the render, cut alike, decides)
+    let hidden_allowance = if cut {
+        2.0 * params.max_hidden_fraction
+    } else {
+        0.0
+    };
     let tolerance = if cut {
         let hidden_px =
             params.max_hidden_fraction * f64::from(summary.width_px.max(summary.height_px));
@@ -151,7 +158,7 @@ pub(crate) fn identify(
     let mut scores = Vec::new();
     for (pose, b) in best.iter().enumerate() {
         let Some((coarse, id)) = *b else { continue };
-        if coarse > params.coarse_deviation {
+        if coarse > params.coarse_deviation + hidden_allowance {
             continue;
         }
         if let Some(s) = score_pose(db, views, mask, &m, pose, id, coarse) {
@@ -169,7 +176,7 @@ pub(crate) fn identify(
         elongated && db.poses[pose].features.axis.elongation >= params.min_pose_elongation
     };
     for s in scores.iter_mut() {
-        if s.entry_deviation > best_entry + params.render_margin {
+        if s.entry_deviation > best_entry + params.render_margin + hidden_allowance {
             continue;
         }
         let h = db.poses[s.pose].features.outline_height_m;

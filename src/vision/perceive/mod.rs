@@ -5,9 +5,11 @@
 //! 1. Threshold against the backlight and label the dark pixels ([`crate::vision::segment`]).
 //! 2. Find the four markers and fix the camera's pose relative to the table from them
 //!    ([`crate::vision::markers`]): perception never relies on hand-eye calibration.
-//! 3. Cut the blobs to the table's inner area (walls and parts leaning on them part ways).
-//! 4. Sort the objects: too large for one part (tangled), cut by a wall or within the wall
-//!    margin (on the wall), or a candidate part.
+//! 3. Cut the blobs to the table's inner area less the markers' discs (walls, markers and the
+//!    parts touching them part ways; such a part is *cut*, partly hidden).
+//! 4. Sort the objects: reaching the image border (on the wall), too large for one part or
+//!    near another (tangled), or a candidate part (a cut one is compared on what is seen, and
+//!    is "on the wall" when no pose explains it).
 //! 5. Match each candidate against the reference database and localise it
 //!    ([`identify`]), accepting a stable pose only when exactly one explains the blob.
 //!
@@ -200,6 +202,9 @@ pub fn perceive(img: &Mono8Image, model: &PerceptionModel) -> Result<Scene, Perc
                             .iter()
                             .find(|m| m.index == i)
                             .map(|m| m.centre_px)
+                    }),
+                    recovered: std::array::from_fn(|i| {
+                        fit.markers.iter().any(|m| m.index == i && m.recovered())
                     }),
                     homography: fit.homography,
                     rms_px: fit.rms_px,

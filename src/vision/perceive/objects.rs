@@ -1,11 +1,13 @@
-//! The objects on the table: the dark blobs, cut to the table's inner area.
+//! The objects on the table: the dark blobs, cut to what the camera sees of the table.
 //!
 //! The walls and whatever lies outside the table are dark too, and form one large blob along
-//! the image border; a part leaning on a wall joins it. So the runs of every blob are clipped
-//! to the inner area as the camera sees it (the floor rectangle shrunk by a millimetre,
-//! through the marker-fixed camera pose) and labelled again: a part touching a wall becomes an
-//! object of its own, marked as cut. Markers are left out. A ray that meets a wall's inner face
-//! meets the floor plane beyond the wall, so no wall pixel survives the clip.
+//! the image border; a part lying by a wall or leaning on it joins it, and a part touching a
+//! marker merges with the marker's disc. So the runs of every blob are clipped to the
+//! [`InnerArea`] (the floor rectangle shrunk by a millimetre, through the marker-fixed camera
+//! pose, less the markers' discs) and labelled again: such a part becomes an object of its
+//! own, marked as cut (some of it is hidden), and the matcher compares it on what is seen.
+//! A ray that meets a wall's inner face meets the floor plane beyond the wall, so no wall
+//! pixel survives the clip.
 
 use nalgebra::Vector2;
 
@@ -436,6 +438,88 @@ mod tests {
         assert!(!near_another(&blobs, 0, 1));
         assert!(near_another(&blobs, 2, 4));
         assert!(!near_another(&blobs, 2, 3));
+    }
+
+    /// Rows 0..3 outside the table (a wall), 3..30 inside over columns 0..100, and one
+    /// marker disc of radius 5 px at (70, 20).
+    fn area() -> InnerArea {
+        InnerArea {
+            rows: (0..30).map(|v| (v >= 3).then_some((0, 100))).collect(),
+            discs: vec![([70.0, 20.0], 5.0)],
+        }
+    }
+
+    #[test]
+    fn the_rows_spans_and_the_pixel_test_agree_and_leave_out_the_marker_disc() {
+        let a = area();
+        assert_eq!(a.spans(20), vec![(0, 65), (75, 100)]);
+        assert!(a.spans(1).is_empty());
+        for v in 0..30 {
+            let spans = a.spans(v);
+            for u in 0..100 {
+                let in_spans = spans.iter().any(|&(lo, hi)| u >= lo && u < hi);
+                assert_eq!(
+                    in_spans,
+                    a.contains(i64::from(u), i64::from(v)),
+                    "({u}, {v})"
+                );
+                // the disc test by the pixel centre
+                let d = (f64::from(u) + 0.5 - 70.0).hypot(f64::from(v) + 0.5 - 20.0);
+                if v >= 3 {
+                    assert_eq!(in_spans, d > 5.0, "({u}, {v})");
+                }
+            }
+        }
+        assert!(a.contains_box(0, 3, 60, 30));
+        assert!(!a.contains_box(0, 2, 10, 10), "a row outside");
+        assert!(!a.contains_box(60, 15, 66, 25), "across the disc's rim");
+        assert!(a.contains_box(60, 10, 66, 12), "near the disc, clear of it");
+    }
+
+    #[test]
+    fn a_part_touching_the_wall_or_a_marker_is_cut_and_one_apart_is_not() {
+        let run = |v: u32, u0: u32, u1: u32, label: u32| Run { v, u0, u1, label };
+        let mut runs = Vec::new();
+        // label 1: the wall's rows and a part hanging from them down to row 8
+        for v in 0..3 {
+            runs.push(run(v, 0, 100, 1));
+        }
+        for v in 3..9 {
+            runs.push(run(v, 10, 20, 1));
+        }
+        // label 2: a part on its own; label 3: a part touching the marker disc from the left
+        for v in 12..16 {
+            runs.push(run(v, 30, 40, 2));
+        }
+        for v in 18..23 {
+            runs.push(run(v, 50, 68, 3));
+        }
+        runs.sort_by_key(|r| (r.v, r.u0));
+        let seg = Segmentation {
+            width: 100,
+            height: 30,
+            threshold: crate::vision::segment::Threshold {
+                backlight: 200,
+                level: 100,
+            },
+            blobs: Vec::new(),
+            runs,
+        };
+        let blobs = table_blobs(&seg, &area(), &[]);
+        assert_eq!(blobs.len(), 3);
+        let by_box = |u0: u32| blobs.iter().find(|b| b.bbox[0] == u0).unwrap();
+        let hanging = by_box(10);
+        assert!(hanging.cut && !hanging.at_border);
+        assert_eq!(
+            hanging.bbox,
+            [10, 3, 19, 8],
+            "only the rows inside are kept"
+        );
+        assert!(!by_box(30).cut);
+        let by_marker = by_box(50);
+        assert!(by_marker.cut, "it merged with the marker's disc");
+        assert!(by_marker.area_px < 5 * 18, "the disc's pixels are left out");
+        assert_eq!(by_marker.bbox[0], 50);
     }
 
     #[test]

@@ -26,6 +26,9 @@ pub(crate) const LOCAL_WINDOW_PX: usize = 7;
 /// Stop refining once the moments agree within this fraction of the accepted residual.
 const CONVERGED_FRACTION: f64 = 0.3;
 
+/// A render cut to the inner area, and how many of its pixels lay outside.
+type ClippedRender = (LocalMask, usize);
+
 /// Renders the part as the actual camera sees it, inside the table's inner area (the
 /// observed blobs are cut to it, so a part by a wall is compared on what of it is seen).
 pub(crate) struct RenderCheck<'a> {
@@ -79,11 +82,7 @@ pub(crate) struct Refined {
 impl RenderCheck<'_> {
     /// The silhouette of stable pose `t_table_part` placed at `p`, inside the inner area, and
     /// how many of its pixels lie outside.
-    pub fn render(
-        &self,
-        t_table_part: &Isometry3<f64>,
-        p: &Placement,
-    ) -> Option<(LocalMask, usize)> {
+    pub fn render(&self, t_table_part: &Isometry3<f64>, p: &Placement) -> Option<ClippedRender> {
         let t_camera_part = self.view.t_table_camera.inverse() * p.t_table_place() * t_table_part;
         let m = self.renderer.render_silhouette(self.mesh, &t_camera_part)?;
         let whole = LocalMask {
@@ -129,10 +128,11 @@ impl RenderCheck<'_> {
         } = *how;
         let target = PlaneMoments::of(obs, &self.view, height_m)?;
         let mut p = start;
-        let mut best: Option<(f64, Placement, (f64, f64), LocalMask, usize)> = None;
+        let mut best: Option<(f64, Placement, (f64, f64), ClippedRender)> = None;
         let mut previous: Option<f64> = None;
         for _ in 0..REFINE_ITERATIONS {
-            let (rendered, hidden) = self.render(t_table_part, &p)?;
+            let render = self.render(t_table_part, &p)?;
+            let rendered = &render.0;
             let r = PlaneMoments::of(&rendered.moments()?, &self.view, height_m)?;
             let axis = if fix_yaw {
                 axis_difference_rad(target.axis_angle_rad(), r.axis_angle_rad())
@@ -146,7 +146,7 @@ impl RenderCheck<'_> {
             let cost = (centre / tolerance.0).max(axis.abs() / tolerance.1);
             let done = cost < CONVERGED_FRACTION;
             if best.as_ref().is_none_or(|b| cost < b.0) {
-                best = Some((cost, p, residual, rendered, hidden));
+                best = Some((cost, p, residual, render));
             }
             if done {
                 break;
@@ -169,7 +169,7 @@ impl RenderCheck<'_> {
                 yaw_rad: p.yaw_rad + dyaw,
             };
         }
-        let (_, placement, residual, mask, hidden) = best?;
+        let (_, placement, residual, (mask, hidden)) = best?;
         let shown = mask.set.iter().filter(|&&x| x).count();
         let xor = XorImage::of(obs_mask, &mask);
         let length_excess = mask.moments().map_or(f64::INFINITY, |r| {

@@ -31,6 +31,8 @@ pub struct MarkersReport {
     /// Sub-pixel centres, in the cell file's order (`null` for a covered marker: three fix
     /// the pose).
     pub centres_px: [Option<[f64; 2]>; 4],
+    /// Which were recovered from the visible part of their rim (a part touches them).
+    pub recovered_from_rim: [bool; 4],
     /// Reprojection RMS of the centres.
     pub rms_px: f64,
     /// Row-major 3x3: undistorted pixels (`K` times normalised coordinates) to table-frame
@@ -77,6 +79,7 @@ impl SceneReport {
     pub fn new(scene: &Scene, t_base_table: &Isometry3<f64>) -> SceneReport {
         let markers = scene.markers.as_ref().map(|m| MarkersReport {
             centres_px: m.centres_px,
+            recovered_from_rim: m.recovered,
             rms_px: m.rms_px,
             homography_px_to_table: std::array::from_fn(|i| {
                 std::array::from_fn(|j| m.homography[(i, j)])

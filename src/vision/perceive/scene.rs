@@ -100,6 +100,9 @@ pub struct SceneMarkers {
     /// Sub-pixel centres, in the cell file's marker order; `None` for the one marker that
     /// may be covered (three fix the pose).
     pub centres_px: [Option<[f64; 2]>; 4],
+    /// Which were recovered from the visible part of their rim, in a blob shared with a part
+    /// touching them (the others are discs of their own).
+    pub recovered: [bool; 4],
     /// Undistorted pixels to table-frame metres on the table plane.
     pub homography: Matrix3<f64>,
     /// Reprojection RMS of the marker centres.
