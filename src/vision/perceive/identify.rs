@@ -30,6 +30,9 @@ use crate::vision::reference::{
 const PAD_PX: usize = 3;
 /// Below this elongation the principal axis does not fix the yaw.
 const MIN_ELONGATION: f64 = 1.3;
+/// How far a hole's rim may lie off the render's, pixels (the outline's mean offset reaches
+/// 0.2 px for the right pose): with the hole's perimeter, a floor of its area tolerance.
+const HOLE_RIM_OFFSET_PX: f64 = 0.3;
 /// Holes smaller than this many times the minimum hole area are compared by place only.
 const SHAPED_HOLE_FACTOR: f64 = 4.0;
 /// Yaw search of the aligned XOR for compact silhouettes: half range and step.
@@ -537,7 +540,11 @@ fn hole_mismatch(
         if rh.area_px.min(obs[k].area_px) < SHAPED_HOLE_FACTOR * min {
             continue;
         }
-        let area = (op.area_m2 / rp.area_m2 - 1.0).abs() / params.hole_area_tolerance;
+        // the rim's sub-pixel noise moves a thin hole's area by more than a round one's
+        let area_tolerance = params
+            .hole_area_tolerance
+            .max(HOLE_RIM_OFFSET_PX * ellipse_perimeter_px(rh) / rh.area_px);
+        let area = (op.area_m2 / rp.area_m2 - 1.0).abs() / area_tolerance;
         let round = (op.roundness() - rp.roundness()).abs() / params.hole_roundness_tolerance;
         worst = worst.max(area).max(round);
     }
@@ -545,4 +552,17 @@ fn hole_mismatch(
         .zip(&used)
         .all(|(o, u)| *u || o.area_px < SHAPED_HOLE_FACTOR * min)
         .then_some(worst)
+}
+
+/// The perimeter of the ellipse with the moments of `m` (Ramanujan's approximation), pixels:
+/// a filled ellipse of semi-axes `a`, `b` has principal second moments `a^2 / 4`, `b^2 / 4`.
+fn ellipse_perimeter_px(m: &Moments) -> f64 {
+    let [uu, uv, vv] = m.cov_px2;
+    let mean = 0.5 * (uu + vv);
+    let d = (0.25 * (uu - vv) * (uu - vv) + uv * uv).sqrt();
+    let (a, b) = (
+        2.0 * (mean + d).max(0.0).sqrt(),
+        2.0 * (mean - d).max(0.0).sqrt(),
+    );
+    std::f64::consts::PI * (3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt())
 }
