@@ -17,6 +17,7 @@ use super::plane_moments::{PlaneMoments, axis_difference_rad};
 use crate::geometry::TriMesh;
 use crate::vision::TableView;
 use crate::vision::render::Renderer;
+use crate::vision::segment::Mono8Image;
 
 /// Moment-matching iterations at most (each one render).
 const REFINE_ITERATIONS: usize = 5;
@@ -35,6 +36,8 @@ pub(crate) struct RenderCheck<'a> {
     pub area: &'a InnerArea,
     /// The table's inner size (between the walls), metres.
     pub inner_size_m: [f64; 2],
+    /// The grey image, for the photometric fit of a compact silhouette's yaw.
+    pub image: &'a Mono8Image,
 }
 
 /// How to refine: on which plane to compare the moments, whether the silhouette fixes the
@@ -45,6 +48,9 @@ pub(crate) struct RefineGoal {
     pub fix_yaw: bool,
     pub tolerance: (f64, f64),
 }
+
+/// One refinement iterate: its cost, place, residual, render and hidden pixels.
+type Iterate = (f64, Placement, (f64, f64), LocalMask, usize);
 
 /// A refined place and how well it explains the blob.
 #[derive(Debug, Clone)]
@@ -129,7 +135,7 @@ impl RenderCheck<'_> {
         } = *how;
         let target = PlaneMoments::of(obs, &self.view, height_m)?;
         let mut p = start;
-        let mut best: Option<(f64, Placement, (f64, f64), LocalMask, usize)> = None;
+        let mut best: Option<Iterate> = None;
         let mut previous: Option<f64> = None;
         for _ in 0..REFINE_ITERATIONS {
             let (rendered, hidden) = self.render(t_table_part, &p)?;
@@ -170,12 +176,63 @@ impl RenderCheck<'_> {
             };
         }
         let (_, placement, residual, mask, hidden) = best?;
+        Some(self.scored(
+            t_table_part,
+            placement,
+            obs_mask,
+            obs,
+            residual,
+            mask,
+            hidden,
+        ))
+    }
+
+    /// How well the part at `p` (not moved) explains the blob: the same measures as
+    /// [`Self::refine`] gives, the residual the rendered centroid's distance from the blob's
+    /// on the plane at `height_m` (the axis is not compared: this is for a compact
+    /// silhouette, placed by other means). `None` when the part cannot be rendered there.
+    pub fn measure(
+        &self,
+        t_table_part: &Isometry3<f64>,
+        p: Placement,
+        obs_mask: &LocalMask,
+        obs: &Moments,
+        height_m: f64,
+    ) -> Option<Refined> {
+        let target = PlaneMoments::of(obs, &self.view, height_m)?;
+        let (rendered, hidden) = self.render(t_table_part, &p)?;
+        let r = PlaneMoments::of(&rendered.moments()?, &self.view, height_m)?;
+        let centre = (target.centre_m[0] - r.centre_m[0]).hypot(target.centre_m[1] - r.centre_m[1]);
+        Some(self.scored(
+            t_table_part,
+            p,
+            obs_mask,
+            obs,
+            (centre, 0.0),
+            rendered,
+            hidden,
+        ))
+    }
+
+    /// The measures of the render `mask` (with `hidden` pixels outside the inner area) of
+    /// the part at `placement` against the blob.
+    #[allow(clippy::too_many_arguments)]
+    fn scored(
+        &self,
+        t_table_part: &Isometry3<f64>,
+        placement: Placement,
+        obs_mask: &LocalMask,
+        obs: &Moments,
+        residual: (f64, f64),
+        mask: LocalMask,
+        hidden: usize,
+    ) -> Refined {
         let shown = mask.set.iter().filter(|&&x| x).count();
         let xor = XorImage::of(obs_mask, &mask);
         let length_excess = mask.moments().map_or(f64::INFINITY, |r| {
             (major_px2(obs) / major_px2(&r)).sqrt() - 1.0
         });
-        Some(Refined {
+        Refined {
             placement,
             deviation: xor.count as f64 / obs.area_px.max(1.0),
             edge_deviation_px: xor.count as f64 / outline_pixels(&mask).max(1) as f64,
@@ -185,7 +242,7 @@ impl RenderCheck<'_> {
             wall_clearance_m: self.wall_clearance_m(&(placement.t_table_place() * t_table_part)),
             residual,
             mask,
-        })
+        }
     }
 }
 
