@@ -17,9 +17,10 @@
 //!    pose) are similar-looking poses and the object is an obstacle, never a guess.
 
 use super::local_mask::{LocalMask, Moments};
+use super::photometric::{Alignment, PhotometricFit};
 use super::placement::{Affine2, Placement, pixel_map};
 use super::plane_moments::{PlaneMoments, axis_difference_rad};
-use super::render_check::{RefineGoal, RenderCheck};
+use super::render_check::{RefineGoal, Refined, RenderCheck};
 use super::{PerceptionParams, Reason};
 use crate::vision::TableView;
 use crate::vision::reference::{
@@ -35,6 +36,11 @@ const SHAPED_HOLE_FACTOR: f64 = 4.0;
 /// Yaw search of the aligned XOR for compact silhouettes: half range and step.
 const YAW_SEARCH_HALF_RAD: f64 = 0.035;
 const YAW_SEARCH_STEP_RAD: f64 = 0.0025;
+/// Largest root-mean-square residual of a photometric yaw fit, in units of coverage: the
+/// right pose's is the sensor noise over the contrast (about 0.02) plus the blur model's miss.
+const MAX_PHOTOMETRIC_RMS: f64 = 0.1;
+/// The photometric fit's best other yaw must leave at least this many times its residual.
+const MIN_SECOND_MINIMUM_RATIO: f64 = 4.0;
 
 /// How well one stable pose explains a blob.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,6 +77,10 @@ pub struct PoseScore {
     pub hole_mismatch: f64,
     /// Accepted on its own (only a rendered pose can be); the verdict also weighs the others.
     pub accepted: bool,
+    /// For a pose whose silhouette does not fix the yaw: the standard error of the yaw the
+    /// grey levels gave (radians), when that fit was well defined and the place it gave was
+    /// accepted; `None` otherwise (and for the poses whose outline fixes the yaw).
+    pub photometric_yaw_sigma_rad: Option<f64>,
 }
 
 /// What the matcher made of one blob.
@@ -174,7 +184,7 @@ pub(crate) fn identify(
         }
         let h = db.poses[s.pose].features.outline_height_m;
         let t = &db.poses[s.pose].t_table_part;
-        if let Some(r) = check.refine(
+        let Some(r) = check.refine(
             t,
             s.placement,
             mask,
@@ -184,42 +194,99 @@ pub(crate) fn identify(
                 fix_yaw: yaw_fixed(s.pose),
                 tolerance: (params.converged_m, params.converged_rad),
             },
-        ) {
-            s.placement = r.placement;
-            s.deviation = r.deviation;
-            s.edge_deviation_px = r.edge_deviation_px;
-            s.local_offset_px = r.local_offset_px;
-            s.length_excess = r.length_excess;
-            s.hidden_fraction = r.hidden_fraction;
-            s.wall_clearance_m = r.wall_clearance_m;
-            s.residual = r.residual;
-            s.rendered = true;
-            s.hole_mismatch = hole_mismatch(
-                params,
-                &obs_holes,
-                &r.mask.holes(params.min_hole_area_px / 2),
-                &views.actual,
-                h,
-            )
-            .unwrap_or(f64::INFINITY);
-            s.holes_agree = s.hole_mismatch <= 1.0;
-            s.accepted = s.holes_agree
-                && r.hidden_fraction <= params.max_hidden_fraction
-                && r.wall_clearance_m >= -params.wall_tolerance_m
-                && r.deviation <= params.max_deviation_of(s.pose)
-                && r.edge_deviation_px <= params.max_edge_deviation_px
-                && r.residual.0 <= params.converged_m
-                && r.residual.1 <= params.converged_rad;
+        ) else {
+            continue;
+        };
+        let outline = Outline {
+            params,
+            obs_holes: &obs_holes,
+            view: &views.actual,
+            height_m: h,
+        };
+        outline.apply(s, &r);
+        // a compact silhouette: its yaw from the grey levels, if they fix it well
+        if !yaw_fixed(s.pose) && !cut && s.holes_agree {
+            let fit = PhotometricFit {
+                image: check.image,
+                view: &check.view,
+                mesh: check.mesh,
+            };
+            let pivot = PlaneMoments::of(&m, &views.actual, h).map(|p| p.centre_m);
+            if let Some(pivot) = pivot
+                && let Some(a) = fit.align(t, s.placement, mask, &r.mask, pivot, h)
+                && well_defined(&a, params)
+                && let Some(r2) = check.measure(t, a.placement, mask, &m, h)
+            {
+                outline.apply(s, &r2);
+                s.photometric_yaw_sigma_rad = s.accepted.then_some(a.yaw_sigma_rad);
+            }
         }
     }
-    // a compact silhouette does not fix its yaw: never report a part so
+    // a compact silhouette does not fix its yaw: never report a part so unless the grey
+    // levels fixed it
     let verdict = match decide(&scores, params) {
-        BlobVerdict::Identified { pose, .. } if !yaw_fixed(pose) => {
+        BlobVerdict::Identified { pose, .. }
+            if !yaw_fixed(pose)
+                && !scores
+                    .iter()
+                    .any(|s| s.pose == pose && s.photometric_yaw_sigma_rad.is_some()) =>
+        {
             BlobVerdict::Rejected(Reason::LocalisationFailed)
         }
         other => other,
     };
     (verdict, scores, holes_px)
+}
+
+/// Whether a photometric fit's minimum is well defined: converged, with a small standard
+/// error of the yaw and the position, and a residual at the level of the sensor noise.
+fn well_defined(a: &Alignment, params: &PerceptionParams) -> bool {
+    a.converged
+        && a.yaw_sigma_rad <= params.max_photometric_yaw_sigma_rad
+        && a.position_sigma_m <= 0.2 * params.converged_m
+        && a.rms_coverage <= MAX_PHOTOMETRIC_RMS
+        && a.second_ratio >= MIN_SECOND_MINIMUM_RATIO
+}
+
+/// What a render is checked against: the blob's holes, on the plane of the pose's outline.
+struct Outline<'a> {
+    params: &'a PerceptionParams,
+    obs_holes: &'a [Moments],
+    view: &'a TableView,
+    height_m: f64,
+}
+
+impl Outline<'_> {
+    /// Takes the render `r` as the pose's score and decides whether it is accepted on its
+    /// own.
+    fn apply(&self, s: &mut PoseScore, r: &Refined) {
+        let params = self.params;
+        s.placement = r.placement;
+        s.deviation = r.deviation;
+        s.edge_deviation_px = r.edge_deviation_px;
+        s.local_offset_px = r.local_offset_px;
+        s.length_excess = r.length_excess;
+        s.hidden_fraction = r.hidden_fraction;
+        s.wall_clearance_m = r.wall_clearance_m;
+        s.residual = r.residual;
+        s.rendered = true;
+        s.hole_mismatch = hole_mismatch(
+            params,
+            self.obs_holes,
+            &r.mask.holes(params.min_hole_area_px / 2),
+            self.view,
+            self.height_m,
+        )
+        .unwrap_or(f64::INFINITY);
+        s.holes_agree = s.hole_mismatch <= 1.0;
+        s.accepted = s.holes_agree
+            && r.hidden_fraction <= params.max_hidden_fraction
+            && r.wall_clearance_m >= -params.wall_tolerance_m
+            && r.deviation <= params.max_deviation_of(s.pose)
+            && r.edge_deviation_px <= params.max_edge_deviation_px
+            && r.residual.0 <= params.converged_m
+            && r.residual.1 <= params.converged_rad;
+    }
 }
 
 /// The verdict from the pose scores.
@@ -371,6 +438,7 @@ fn score_pose(
         holes_agree: true,
         hole_mismatch: 0.0,
         accepted: false,
+        photometric_yaw_sigma_rad: None,
     })
 }
 

@@ -17,6 +17,7 @@ mod error;
 mod identify;
 mod local_mask;
 mod objects;
+mod photometric;
 mod placement;
 mod plane_moments;
 mod render_check;
@@ -72,6 +73,9 @@ pub struct PerceptionParams {
     /// second-moment ratio) do not fix their yaw well enough: their parts are reported as
     /// "localisation failed", never with a guessed yaw.
     pub min_pose_elongation: f64,
+    /// A compact pose's yaw fitted to the grey levels is taken only when its standard error
+    /// (from the fit's curvature and residual) is below this, radians.
+    pub max_photometric_yaw_sigma_rad: f64,
     /// Holes smaller than this (pixels) are ignored (noise, anti-aliasing).
     pub min_hole_area_px: usize,
     /// A hole must lie this close to where the pose puts it.
@@ -108,6 +112,7 @@ impl Default for PerceptionParams {
             converged_m: 5e-5,
             converged_rad: 6e-3,
             min_pose_elongation: 1.6,
+            max_photometric_yaw_sigma_rad: 0.0017,
             min_hole_area_px: 12,
             hole_position_tolerance_m: 0.0015,
             hole_area_tolerance: 0.08,
@@ -351,6 +356,7 @@ pub fn perceive_objects(
         view: *view,
         area: &area,
         inner_size_m: model.inner_size_m,
+        image: img,
     };
     let largest_part_m2 = db
         .poses
