@@ -52,10 +52,6 @@ pub struct PartOutcome {
     pub edge_deviation_px: Option<f64>,
     /// The holes' mismatch of a correct identification (over the tolerances).
     pub hole_mismatch: Option<f64>,
-    /// The outline's largest local offset of a correct identification, pixels, and the
-    /// blob's length over the render's, minus 1.
-    pub local_offset_px: Option<f64>,
-    pub length_excess: Option<f64>,
     /// The share of a correct identification's render hidden by a wall.
     pub hidden_fraction: Option<f64>,
     pub wall_clearance_m: Option<f64>,
@@ -64,9 +60,8 @@ pub struct PartOutcome {
     /// apart the matcher saw the right and the nearest wrong pose).
     pub true_pose_deviation: Option<f64>,
     pub other_pose_deviation: Option<f64>,
-    /// The outline's mean and largest local offset of the true pose's render, pixels.
+    /// The outline's mean offset of the true pose's render, pixels.
     pub true_pose_edge_px: Option<f64>,
-    pub true_pose_local_px: Option<f64>,
 }
 
 /// How well an identification's render matched its blob (see [`crate::vision::perceive::PoseScore`]).
@@ -74,8 +69,6 @@ pub struct PartOutcome {
 pub struct MatchQuality {
     pub deviation: f64,
     pub edge_deviation_px: f64,
-    pub local_offset_px: f64,
-    pub length_excess: f64,
     pub hidden_fraction: f64,
     pub wall_clearance_m: f64,
     pub hole_mismatch: f64,
@@ -145,8 +138,6 @@ pub fn score_image(
         let quality = MatchQuality {
             deviation: *deviation,
             edge_deviation_px: *edge_deviation_px,
-            local_offset_px: score.map_or(f64::NAN, |s| s.local_offset_px),
-            length_excess: score.map_or(f64::NAN, |s| s.length_excess),
             hidden_fraction: score.map_or(f64::NAN, |s| s.hidden_fraction),
             wall_clearance_m: score.map_or(f64::NAN, |s| s.wall_clearance_m),
             hole_mismatch: score.map_or(f64::NAN, |s| s.hole_mismatch),
@@ -262,14 +253,11 @@ pub fn score_image(
                 deviation: correct[i].map(|c| c.quality.deviation),
                 edge_deviation_px: correct[i].map(|c| c.quality.edge_deviation_px),
                 hole_mismatch: correct[i].map(|c| c.quality.hole_mismatch),
-                local_offset_px: correct[i].map(|c| c.quality.local_offset_px),
-                length_excess: correct[i].map(|c| c.quality.length_excess),
                 hidden_fraction: correct[i].map(|c| c.quality.hidden_fraction),
                 wall_clearance_m: correct[i].map(|c| c.quality.wall_clearance_m),
                 true_pose_deviation: true_dev,
                 other_pose_deviation: other_dev,
                 true_pose_edge_px: true_render.map(|s| s.edge_deviation_px),
-                true_pose_local_px: true_render.map(|s| s.local_offset_px),
             }
         })
         .collect();

@@ -17,6 +17,7 @@
 //!    pose) are similar-looking poses and the object is an obstacle, never a guess.
 
 use super::local_mask::{LocalMask, Moments};
+use super::objects::InnerArea;
 use super::photometric::{Alignment, PhotometricFit};
 use super::placement::{Affine2, Placement, pixel_map};
 use super::plane_moments::{PlaneMoments, axis_difference_rad};
@@ -60,11 +61,6 @@ pub struct PoseScore {
     pub deviation: f64,
     /// The XOR per outline pixel of the render: the outline's mean offset, pixels.
     pub edge_deviation_px: f64,
-    /// The largest mean offset of the outline over a short stretch, pixels (see
-    /// [`super::render_check::Refined::local_offset_px`]; 0 when not rendered).
-    pub local_offset_px: f64,
-    /// The blob's length over the render's, minus 1.
-    pub length_excess: f64,
     /// The share of the render hidden by a wall (outside the table's inner area).
     pub hidden_fraction: f64,
     /// How far the part so placed stays inside the walls, metres (negative: in a wall).
@@ -99,10 +95,13 @@ pub enum BlobVerdict {
 }
 
 /// The two cameras the matcher relates: the one that took the image (as the markers fixed
-/// it) and the one the database was rendered with.
-pub(crate) struct Views {
+/// it) and the one the database was rendered with; and, for a blob cut by a wall or a
+/// marker, what of the table is seen (an entry laid over the blob is compared there only).
+#[derive(Clone, Copy)]
+pub(crate) struct Views<'a> {
     pub actual: TableView,
     pub reference: TableView,
+    pub seen: Option<&'a InnerArea>,
 }
 
 /// Matches one blob (`mask` in the actual image) against the database.
@@ -120,6 +119,10 @@ pub(crate) fn identify(
             Vec::new(),
             Vec::new(),
         );
+    };
+    let views = &Views {
+        seen: cut.then_some(check.area),
+        ..*views
     };
     // holes down to half the size that counts, so that one just at the limit still pairs
     let obs_holes = mask.holes(params.min_hole_area_px / 2);
@@ -143,19 +146,15 @@ pub(crate) fn identify(
     // best entry per pose by coarse deviation
     let mut best: Vec<Option<(f64, usize)>> = vec![None; db.poses.len()];
     // a blob cut by a wall or a marker is smaller than its part and centred off it: look
-    // further, and compare more poses (the hidden pixels count against every entry, and
-    // against each differently; the render, cut alike, decides)
-    let hidden_allowance = if cut {
-        2.0 * params.max_hidden_fraction
-    } else {
-        0.0
-    };
+    // further, and keep more poses (the coarse match does not know what is hidden; the
+    // entries laid over the blob are compared on what is seen)
+    let hidden_allowance = if cut { params.max_hidden_fraction } else { 0.0 };
     let tolerance = if cut {
         let hidden_px =
             params.max_hidden_fraction * f64::from(summary.width_px.max(summary.height_px));
         LookupTolerance {
-            centre_px: db.tolerance.centre_px + hidden_px,
-            box_px: db.tolerance.box_px + 2.0 * hidden_px,
+            centre_px: db.tolerance.centre_px + 0.5 * hidden_px,
+            box_px: db.tolerance.box_px + hidden_px,
         }
     } else {
         db.tolerance
@@ -189,7 +188,7 @@ pub(crate) fn identify(
         elongated && db.poses[pose].features.axis.elongation >= params.min_pose_elongation
     };
     for s in scores.iter_mut() {
-        if s.entry_deviation > best_entry + params.render_margin + hidden_allowance {
+        if s.entry_deviation > best_entry + params.render_margin {
             continue;
         }
         let h = db.poses[s.pose].features.outline_height_m;
@@ -214,22 +213,38 @@ pub(crate) fn identify(
             height_m: h,
         };
         outline.apply(s, &r);
-        // a compact silhouette: its yaw from the grey levels, if they fix it well
-        if !yaw_fixed(s.pose) && !cut && s.holes_agree {
-            let fit = PhotometricFit {
-                image: check.image,
-                view: &check.view,
-                mesh: check.mesh,
-            };
-            let pivot = PlaneMoments::of(&m, &views.actual, h).map(|p| p.centre_m);
-            if let Some(pivot) = pivot
-                && let Some(a) = fit.align(t, s.placement, mask, &r.mask, pivot, h)
-                && well_defined(&a, params)
-                && let Some(r2) = check.measure(t, a.placement, mask, &m, h)
-            {
-                outline.apply(s, &r2);
-                s.photometric_yaw_sigma_rad = s.accepted.then_some(a.yaw_sigma_rad);
-            }
+    }
+    // a compact silhouette: the yaw of its best pose from the grey levels, if they fix it
+    // well (one fit per blob: each costs some twenty renders)
+    let compact_best = scores
+        .iter_mut()
+        .filter(|s| s.rendered && s.holes_agree && !yaw_fixed(s.pose))
+        .min_by(|a, b| a.deviation.total_cmp(&b.deviation));
+    if let Some(s) = compact_best
+        && !cut
+    {
+        let h = db.poses[s.pose].features.outline_height_m;
+        let t = &db.poses[s.pose].t_table_part;
+        let outline = Outline {
+            params,
+            obs_holes: &obs_holes,
+            view: &views.actual,
+            height_m: h,
+        };
+        let fit = PhotometricFit {
+            image: check.image,
+            view: &check.view,
+            mesh: check.mesh,
+        };
+        let pivot = PlaneMoments::of(&m, &views.actual, h).map(|p| p.centre_m);
+        if let Some(pivot) = pivot
+            && let Some(render) = check.render(t, &s.placement)
+            && let Some(a) = fit.align(t, s.placement, mask, &render.0, pivot, h)
+            && well_defined(&a, params)
+            && let Some(r2) = check.measure(t, a.placement, mask, &m, h)
+        {
+            outline.apply(s, &r2);
+            s.photometric_yaw_sigma_rad = s.accepted.then_some(a.yaw_sigma_rad);
         }
     }
     // a compact silhouette does not fix its yaw: never report a part so unless the grey
@@ -274,8 +289,6 @@ impl Outline<'_> {
         s.placement = r.placement;
         s.deviation = r.deviation;
         s.edge_deviation_px = r.edge_deviation_px;
-        s.local_offset_px = r.local_offset_px;
-        s.length_excess = r.length_excess;
         s.hidden_fraction = r.hidden_fraction;
         s.wall_clearance_m = r.wall_clearance_m;
         s.residual = r.residual;
@@ -437,8 +450,6 @@ fn score_pose(
         entry_deviation: deviation,
         deviation,
         edge_deviation_px: f64::INFINITY,
-        local_offset_px: f64::INFINITY,
-        length_excess: f64::INFINITY,
         hidden_fraction: 0.0,
         wall_clearance_m: f64::INFINITY,
         residual: (f64::INFINITY, f64::INFINITY),
@@ -481,7 +492,8 @@ fn place_by_centroid(
 /// The XOR of the entry with the observed blob laid over it through `placement`, over the
 /// observed area. Observed pixels that fall outside the entry's padded box count as
 /// differences: their number is the observed area less the box's samples that hit the blob
-/// (the map is near-rigid, so each observed pixel is sampled about once).
+/// (the map is near-rigid, so each observed pixel is sampled about once). Entry pixels that
+/// land where the table is not seen (`views.seen`) are not compared.
 fn aligned_deviation(
     views: &Views,
     entry: &ReferenceEntry,
@@ -497,7 +509,11 @@ fn aligned_deviation(
         for i in 0..e_mask.width {
             let (u, v) = (e_mask.u0 + i as i64, e_mask.v0 + j as i64);
             let p = map.apply([u as f64 + 0.5, v as f64 + 0.5]);
-            let seen = mask.get(p[0].floor() as i64, p[1].floor() as i64);
+            let (pu, pv) = (p[0].floor() as i64, p[1].floor() as i64);
+            if views.seen.is_some_and(|a| !a.contains(pu, pv)) {
+                continue;
+            }
+            let seen = mask.get(pu, pv);
             hits += u64::from(seen);
             xor += u64::from(seen != e_mask.set[j * e_mask.width + i]);
         }
@@ -633,4 +649,37 @@ fn ellipse_perimeter_px(m: &Moments) -> f64 {
         2.0 * (mean - d).max(0.0).sqrt(),
     );
     std::f64::consts::PI * (3.0 * (a + b) - ((3.0 * a + b) * (a + 3.0 * b)).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ellipse(a: f64, b: f64) -> Moments {
+        Moments {
+            area_px: std::f64::consts::PI * a * b,
+            centre_px: [0.0, 0.0],
+            cov_px2: [a * a / 4.0, 0.0, b * b / 4.0],
+        }
+    }
+
+    #[test]
+    fn the_perimeter_of_a_circle_and_of_an_ellipse_from_their_moments() {
+        let r = 7.0;
+        assert!((ellipse_perimeter_px(&ellipse(r, r)) - std::f64::consts::TAU * r).abs() < 1e-9);
+        // semi-axes 10 and 5: the perimeter is 48.4422 (the complete elliptic integral)
+        assert!((ellipse_perimeter_px(&ellipse(10.0, 5.0)) - 48.4422).abs() < 1e-3);
+        // turned by 30 degrees, the same
+        let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        let (l1, l2) = (25.0, 6.25);
+        let turned = Moments {
+            cov_px2: [
+                c * c * l1 + s * s * l2,
+                c * s * (l1 - l2),
+                s * s * l1 + c * c * l2,
+            ],
+            ..ellipse(10.0, 5.0)
+        };
+        assert!((ellipse_perimeter_px(&turned) - 48.4422).abs() < 1e-3);
+    }
 }

@@ -347,6 +347,7 @@ pub fn perceive_objects(
             camera: (&db.camera).into(),
             t_table_camera: db.t_base_table.inverse() * db.t_base_camera,
         },
+        seen: None,
     };
     let area = InnerArea::new(
         view,
@@ -363,6 +364,11 @@ pub fn perceive_objects(
         inner_size_m: model.inner_size_m,
         image: img,
     };
+    let smallest_part_m2 = db
+        .poses
+        .iter()
+        .map(|p| p.features.area_m2)
+        .fold(f64::INFINITY, f64::min);
     let largest_part_m2 = db
         .poses
         .iter()
@@ -376,7 +382,11 @@ pub fn perceive_objects(
         &area,
         marker_labels,
         |i, blobs, mask, area_m2| {
-            if blobs[i].at_border {
+            // a cut blob showing less than the visible share of the smallest pose cannot be
+            // identified (the observed area, seen in perspective, is if anything larger)
+            let too_hidden =
+                blobs[i].cut && area_m2 < (1.0 - params.max_hidden_fraction) * smallest_part_m2;
+            if blobs[i].at_border || too_hidden {
                 (
                     BlobVerdict::Rejected(Reason::OnWall),
                     Vec::new(),

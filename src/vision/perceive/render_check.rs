@@ -21,9 +21,6 @@ use crate::vision::segment::Mono8Image;
 
 /// Moment-matching iterations at most (each one render).
 const REFINE_ITERATIONS: usize = 5;
-/// Side of the window, pixels, over which [`Refined::local_offset_px`] is measured: about
-/// the length of outline along which a wrong pose's systematic miss shows.
-pub(crate) const LOCAL_WINDOW_PX: usize = 7;
 /// Stop refining once the moments agree within this fraction of the accepted residual.
 const CONVERGED_FRACTION: f64 = 0.3;
 
@@ -65,14 +62,6 @@ pub(crate) struct Refined {
     /// which (unlike the XOR over the area) does not grow for thin silhouettes, whose
     /// outline is long for their area.
     pub edge_deviation_px: f64,
-    /// The largest mean offset of the outline over any stretch of [`LOCAL_WINDOW_PX`]: a
-    /// wrong pose (or a part lifted off the table) that matches on the whole still misses
-    /// somewhere by a pixel or more, where the noise of a right one stays sub-pixel.
-    pub local_offset_px: f64,
-    /// The blob's extent along its principal axis over the render's, minus 1 (root of the
-    /// second moments' ratio): a part lifted off the table looks larger, a tilted one
-    /// shorter.
-    pub length_excess: f64,
     /// The share of the rendered silhouette outside the inner area (hidden by a wall).
     pub hidden_fraction: f64,
     /// How far the part at `placement` stays inside the walls, metres (negative: it would
@@ -228,28 +217,17 @@ impl RenderCheck<'_> {
         hidden: usize,
     ) -> Refined {
         let shown = mask.set.iter().filter(|&&x| x).count();
-        let xor = XorImage::of(obs_mask, &mask);
-        let length_excess = mask.moments().map_or(f64::INFINITY, |r| {
-            (major_px2(obs) / major_px2(&r)).sqrt() - 1.0
-        });
+        let xor = xor_count(obs_mask, &mask);
         Refined {
             placement,
-            deviation: xor.count as f64 / obs.area_px.max(1.0),
-            edge_deviation_px: xor.count as f64 / outline_pixels(&mask).max(1) as f64,
-            local_offset_px: xor.densest_window(LOCAL_WINDOW_PX) as f64 / LOCAL_WINDOW_PX as f64,
-            length_excess,
+            deviation: xor as f64 / obs.area_px.max(1.0),
+            edge_deviation_px: xor as f64 / outline_pixels(&mask).max(1) as f64,
             hidden_fraction: hidden as f64 / (shown + hidden).max(1) as f64,
             wall_clearance_m: self.wall_clearance_m(&(placement.t_table_place() * t_table_part)),
             residual,
             mask,
         }
     }
-}
-
-/// The larger principal second moment, pixels squared.
-fn major_px2(m: &Moments) -> f64 {
-    let [a, b, c] = m.cov_px2;
-    0.5 * (a + c) + (0.25 * (a - c) * (a - c) + b * b).sqrt()
 }
 
 /// Set pixels with an unset 4-neighbour: the outline's length in pixels, near enough.
@@ -268,60 +246,17 @@ pub(crate) fn outline_pixels(m: &LocalMask) -> u64 {
     n
 }
 
-/// Pixels set in exactly one of two masks, over the box that holds both.
-pub(crate) struct XorImage {
-    width: usize,
-    height: usize,
-    set: Vec<bool>,
-    /// How many are set.
-    pub count: u64,
-}
-
-impl XorImage {
-    /// The XOR of `a` and `b` (both in image coordinates).
-    pub fn of(a: &LocalMask, b: &LocalMask) -> XorImage {
-        let u0 = a.u0.min(b.u0);
-        let v0 = a.v0.min(b.v0);
-        let u1 = (a.u0 + a.width as i64).max(b.u0 + b.width as i64);
-        let v1 = (a.v0 + a.height as i64).max(b.v0 + b.height as i64);
-        let (width, height) = ((u1 - u0) as usize, (v1 - v0) as usize);
-        let mut set = Vec::with_capacity(width * height);
-        for v in v0..v1 {
-            for u in u0..u1 {
-                set.push(a.get(u, v) != b.get(u, v));
-            }
-        }
-        let count = set.iter().filter(|&&x| x).count() as u64;
-        XorImage {
-            width,
-            height,
-            set,
-            count,
+/// Pixels set in exactly one of the two masks (both in image coordinates).
+pub(crate) fn xor_count(a: &LocalMask, b: &LocalMask) -> u64 {
+    let u0 = a.u0.min(b.u0);
+    let v0 = a.v0.min(b.v0);
+    let u1 = (a.u0 + a.width as i64).max(b.u0 + b.width as i64);
+    let v1 = (a.v0 + a.height as i64).max(b.v0 + b.height as i64);
+    let mut n = 0;
+    for v in v0..v1 {
+        for u in u0..u1 {
+            n += u64::from(a.get(u, v) != b.get(u, v));
         }
     }
-
-    /// The most set pixels in any `side` x `side` window (a summed-area table; windows
-    /// may hang over the box, whose outside counts as unset).
-    pub fn densest_window(&self, side: usize) -> u64 {
-        let (w, h) = (self.width, self.height);
-        // sums[(j) * (w + 1) + i]: set pixels above row j and left of column i
-        let mut sums = vec![0u32; (w + 1) * (h + 1)];
-        for j in 0..h {
-            let mut row = 0u32;
-            for i in 0..w {
-                row += u32::from(self.set[j * w + i]);
-                sums[(j + 1) * (w + 1) + i + 1] = sums[j * (w + 1) + i + 1] + row;
-            }
-        }
-        let at = |i: usize, j: usize| sums[j.min(h) * (w + 1) + i.min(w)];
-        let mut best = 0;
-        for j in 0..h {
-            for i in 0..w {
-                let (i1, j1) = (i + side, j + side);
-                let n = at(i1, j1) + at(i, j) - at(i, j1) - at(i1, j);
-                best = best.max(n);
-            }
-        }
-        u64::from(best)
-    }
+    n
 }
