@@ -99,15 +99,8 @@ pub fn perception_picture(
         for (c, recovered) in m.centres_px.iter().zip(m.recovered) {
             if let Some(c) = c {
                 // a marker recovered from its rim is drawn as a cross turned 45 degrees
-                let colour = CYAN;
-                let half = 8 * thick;
-                if recovered {
-                    let h = half as f64 * std::f64::consts::FRAC_1_SQRT_2;
-                    canvas.line([c[0] - h, c[1] - h], [c[0] + h, c[1] + h], thick, colour);
-                    canvas.line([c[0] - h, c[1] + h], [c[0] + h, c[1] - h], thick, colour);
-                } else {
-                    cross(&mut canvas, *c, half, thick, colour);
-                }
+                let turn = if recovered { 45f64 } else { 0.0 };
+                turned_cross(&mut canvas, *c, 8 * thick, thick, turn.to_radians(), CYAN);
             }
         }
     }
@@ -115,9 +108,29 @@ pub fn perception_picture(
 }
 
 fn cross(canvas: &mut Canvas, c: [f64; 2], half: i64, thick: i64, colour: [u8; 3]) {
+    turned_cross(canvas, c, half, thick, 0.0, colour);
+}
+
+/// Two strokes of half-length `half` through `c`, turned by `turn_rad` from the image axes.
+fn turned_cross(
+    canvas: &mut Canvas,
+    c: [f64; 2],
+    half: i64,
+    thick: i64,
+    turn_rad: f64,
+    colour: [u8; 3],
+) {
+    let (s, co) = turn_rad.sin_cos();
     let h = half as f64;
-    canvas.line([c[0] - h, c[1]], [c[0] + h, c[1]], thick, colour);
-    canvas.line([c[0], c[1] - h], [c[0], c[1] + h], thick, colour);
+    let (a, b) = ([h * co, h * s], [-h * s, h * co]);
+    for d in [a, b] {
+        canvas.line(
+            [c[0] - d[0], c[1] - d[1]],
+            [c[0] + d[0], c[1] + d[1]],
+            thick,
+            colour,
+        );
+    }
 }
 
 /// Marks the set pixels of a window mask that have an unset 4-neighbour.

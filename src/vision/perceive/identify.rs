@@ -148,16 +148,16 @@ pub(crate) fn identify(
     // a blob cut by a wall or a marker is smaller than its part and centred off it: look
     // further, and keep more poses (the coarse match does not know what is hidden; the
     // entries laid over the blob are compared on what is seen)
-    let hidden_allowance = if cut { params.max_hidden_fraction } else { 0.0 };
-    let tolerance = if cut {
+    let (tolerance, hidden_allowance) = if cut {
         let hidden_px =
             params.max_hidden_fraction * f64::from(summary.width_px.max(summary.height_px));
-        LookupTolerance {
+        let tolerance = LookupTolerance {
             centre_px: db.tolerance.centre_px + 0.5 * hidden_px,
             box_px: db.tolerance.box_px + hidden_px,
-        }
+        };
+        (tolerance, params.max_hidden_fraction)
     } else {
-        db.tolerance
+        (db.tolerance, 0.0)
     };
     for id in db.candidates_within(&summary, &tolerance) {
         let e = &db.entries[id];
@@ -187,6 +187,12 @@ pub(crate) fn identify(
     let yaw_fixed = |pose: usize| {
         elongated && db.poses[pose].features.axis.elongation >= params.min_pose_elongation
     };
+    let outline_of = |pose: usize| Outline {
+        params,
+        obs_holes: &obs_holes,
+        view: &views.actual,
+        height_m: db.poses[pose].features.outline_height_m,
+    };
     for s in scores.iter_mut() {
         if s.entry_deviation > best_entry + params.render_margin {
             continue;
@@ -206,13 +212,7 @@ pub(crate) fn identify(
         ) else {
             continue;
         };
-        let outline = Outline {
-            params,
-            obs_holes: &obs_holes,
-            view: &views.actual,
-            height_m: h,
-        };
-        outline.apply(s, &r);
+        outline_of(s.pose).apply(s, &r);
     }
     // a compact silhouette: the yaw of its best pose from the grey levels, if they fix it
     // well (one fit per blob: each costs some twenty renders)
@@ -225,12 +225,6 @@ pub(crate) fn identify(
     {
         let h = db.poses[s.pose].features.outline_height_m;
         let t = &db.poses[s.pose].t_table_part;
-        let outline = Outline {
-            params,
-            obs_holes: &obs_holes,
-            view: &views.actual,
-            height_m: h,
-        };
         let fit = PhotometricFit {
             image: check.image,
             view: &check.view,
@@ -243,7 +237,7 @@ pub(crate) fn identify(
             && well_defined(&a, params)
             && let Some(r2) = check.measure(t, a.placement, mask, &m, h)
         {
-            outline.apply(s, &r2);
+            outline_of(s.pose).apply(s, &r2);
             s.photometric_yaw_sigma_rad = s.accepted.then_some(a.yaw_sigma_rad);
         }
     }

@@ -14,6 +14,7 @@ use nalgebra::Vector2;
 use crate::geometry::hull2d::convex_hull_2d;
 use crate::vision::TableView;
 use crate::vision::markers::MarkerLayout;
+use crate::vision::markers::detect::rim;
 use crate::vision::segment::{Run, Segmentation};
 
 /// The floor rectangle is shrunk by this before clipping, metres.
@@ -62,16 +63,11 @@ impl InnerArea {
         let discs = markers
             .centres_table_m
             .iter()
-            .filter_map(|c| {
+            .filter_map(|&c| {
                 let centre = view.table_to_pixel([c[0], c[1], 0.0])?;
-                let radius = (0..16)
-                    .filter_map(|k| {
-                        let a = f64::from(k) * std::f64::consts::TAU / 16.0;
-                        let r = markers.radius_m;
-                        let p =
-                            view.table_to_pixel([c[0] + r * a.cos(), c[1] + r * a.sin(), 0.0])?;
-                        Some((p[0] - centre[0]).hypot(p[1] - centre[1]))
-                    })
+                let radius = rim(view, c, markers.radius_m, 16)?
+                    .iter()
+                    .map(|p| (p[0] - centre[0]).hypot(p[1] - centre[1]))
                     .fold(0.0, f64::max);
                 (radius.is_finite() && radius > 0.0).then_some((centre, radius + MARKER_MARGIN_PX))
             })
@@ -82,13 +78,15 @@ impl InnerArea {
         }
     }
 
+    /// The columns `[lo, hi)` of row `v` that see the inner floor (markers not left out).
+    fn row(&self, v: i64) -> Option<(i64, i64)> {
+        let (lo, hi) = (*self.rows.get(usize::try_from(v).ok()?)?)?;
+        Some((i64::from(lo), i64::from(hi)))
+    }
+
     /// Whether image pixel `(u, v)` sees the inner floor, off the markers.
     pub fn contains(&self, u: i64, v: i64) -> bool {
-        let in_row = usize::try_from(v)
-            .ok()
-            .and_then(|v| self.rows.get(v))
-            .and_then(|r| *r)
-            .is_some_and(|(lo, hi)| u >= i64::from(lo) && u < i64::from(hi));
+        let in_row = self.row(v).is_some_and(|(lo, hi)| u >= lo && u < hi);
         let (x, y) = (u as f64 + 0.5, v as f64 + 0.5);
         in_row
             && self
@@ -100,21 +98,12 @@ impl InnerArea {
     /// Whether every pixel of the box `[u0, u1) x [v0, v1)` is inside (a quick test that
     /// spares the per-pixel one for the many renders far from walls and markers).
     pub fn contains_box(&self, u0: i64, v0: i64, u1: i64, v1: i64) -> bool {
-        let rows_inside = (v0..v1).all(|v| {
-            usize::try_from(v)
-                .ok()
-                .and_then(|v| self.rows.get(v))
-                .and_then(|r| *r)
-                .is_some_and(|(lo, hi)| u0 >= i64::from(lo) && u1 <= i64::from(hi))
-        });
+        let rows_inside =
+            (v0..v1).all(|v| self.row(v).is_some_and(|(lo, hi)| u0 >= lo && u1 <= hi));
         // a disc is clear of the box when its centre is farther than its radius from it
         let clear = |(c, r): &([f64; 2], f64)| {
-            let dx = (f64::from(u0 as i32) - c[0])
-                .max(c[0] - f64::from(u1 as i32))
-                .max(0.0);
-            let dy = (f64::from(v0 as i32) - c[1])
-                .max(c[1] - f64::from(v1 as i32))
-                .max(0.0);
+            let dx = (u0 as f64 - c[0]).max(c[0] - u1 as f64).max(0.0);
+            let dy = (v0 as f64 - c[1]).max(c[1] - v1 as f64).max(0.0);
             dx.hypot(dy) > *r
         };
         rows_inside && self.discs.iter().all(clear)
@@ -133,7 +122,7 @@ impl InnerArea {
             .filter_map(|(c, r)| {
                 let dy = y - c[1];
                 let half = (r * r - dy * dy).sqrt();
-                (half.is_finite()).then(|| {
+                half.is_finite().then(|| {
                     let a = (c[0] - half - 0.5).ceil().max(0.0) as u32;
                     let b = ((c[0] + half - 0.5).floor() + 1.0).max(0.0) as u32;
                     (a, b)

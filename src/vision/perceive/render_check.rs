@@ -134,8 +134,7 @@ impl RenderCheck<'_> {
             } else {
                 0.0
             };
-            let centre =
-                (target.centre_m[0] - r.centre_m[0]).hypot(target.centre_m[1] - r.centre_m[1]);
+            let centre = centre_distance_m(&target, &r);
             let residual = (centre, axis.abs());
             // the residual in units of what is accepted
             let cost = (centre / tolerance.0).max(axis.abs() / tolerance.1);
@@ -191,13 +190,12 @@ impl RenderCheck<'_> {
         let target = PlaneMoments::of(obs, &self.view, height_m)?;
         let (rendered, hidden) = self.render(t_table_part, &p)?;
         let r = PlaneMoments::of(&rendered.moments()?, &self.view, height_m)?;
-        let centre = (target.centre_m[0] - r.centre_m[0]).hypot(target.centre_m[1] - r.centre_m[1]);
         Some(self.scored(
             t_table_part,
             p,
             obs_mask,
             obs,
-            (centre, 0.0),
+            (centre_distance_m(&target, &r), 0.0),
             rendered,
             hidden,
         ))
@@ -228,6 +226,11 @@ impl RenderCheck<'_> {
             mask,
         }
     }
+}
+
+/// How far apart two silhouettes' centroids are on their plane, metres.
+fn centre_distance_m(a: &PlaneMoments, b: &PlaneMoments) -> f64 {
+    (a.centre_m[0] - b.centre_m[0]).hypot(a.centre_m[1] - b.centre_m[1])
 }
 
 /// Set pixels with an unset 4-neighbour: the outline's length in pixels, near enough.
