@@ -212,3 +212,40 @@ fn a_leaning_part_is_not_taken_for_a_flat_pose_standing_in_the_wall() {
         );
     }
 }
+
+/// Four unsettled parts (seeds 1-3) rest on a vertex 5-8 mm higher than a stable pose would
+/// lie, turned 14-140 degrees from it, yet their outlines match that pose to within a fifth
+/// of a pixel. Their grey levels along the outline do not follow the pose's shape, so they
+/// are refused; with the grey-level check off, they are identified wrongly.
+#[test]
+fn an_unsettled_part_showing_a_stable_outline_is_refused() {
+    let cell = cell();
+    let sim = LightTableSim::new(cell, SimParams::default()).expect("simulator");
+    let cases = [(1, 161), (1, 371), (2, 187), (3, 119)];
+    let false_ids = |params: &PerceptionParams| -> Vec<usize> {
+        let model = PerceptionModel::new(cell, db(), renderer(), params);
+        cases
+            .iter()
+            .map(|&(seed, index)| {
+                let (image, labels) = sim.image_with_labels(seed, index);
+                let img = Mono8Image::new(image.width_px, image.height_px, image.pixels).unwrap();
+                let scene = perceive(&img, &model).expect("a frame with backlight");
+                score_image(&scene, &image.truth, &labels, &ScoreParams::default())
+                    .false_identifications
+            })
+            .collect()
+    };
+    assert_eq!(
+        false_ids(&PerceptionParams::default()),
+        vec![0; cases.len()]
+    );
+    let unchecked = PerceptionParams {
+        max_grey_residual: f64::INFINITY,
+        ..PerceptionParams::default()
+    };
+    let wrong = false_ids(&unchecked);
+    assert!(
+        wrong.iter().filter(|&&n| n > 0).count() >= 3,
+        "without the grey-level check: {wrong:?}"
+    );
+}

@@ -15,6 +15,11 @@
 //! 5. **Decide.** A pose is accepted below its maximum deviation with its holes agreeing.
 //!    Exactly one accepted pose identifies the part; two or more (or a second yaw of the same
 //!    pose) are similar-looking poses and the object is an obstacle, never a guess.
+//! 6. **Grey levels.** The identified pose's coverage is fitted to the grey levels around the
+//!    blob ([`PhotometricFit::refit`]); where a square of a few pixels misses them by more
+//!    than the limit, the shape is not the pose's (a part resting on a vertex can show a
+//!    stable pose's outline to within a fifth of a pixel) and the part is "not settled".
+//!    Otherwise it is reported at the fitted place.
 
 use super::local_mask::{LocalMask, Moments};
 use super::objects::InnerArea;
@@ -225,11 +230,7 @@ pub(crate) fn identify(
     {
         let h = db.poses[s.pose].features.outline_height_m;
         let t = &db.poses[s.pose].t_table_part;
-        let fit = PhotometricFit {
-            image: check.image,
-            view: &check.view,
-            mesh: check.mesh,
-        };
+        let fit = photometric_fit(check, cut);
         let pivot = PlaneMoments::of(&m, &views.actual, h).map(|p| p.centre_m);
         if let Some(pivot) = pivot
             && let Some(render) = check.render(t, &s.placement)
@@ -254,7 +255,56 @@ pub(crate) fn identify(
         }
         other => other,
     };
+    // the grey levels must follow the identified pose's shape: its place fitted to them,
+    // the part is reported there
+    let verdict = match verdict {
+        BlobVerdict::Identified {
+            pose,
+            placement,
+            deviation,
+            edge_deviation_px,
+        } => {
+            let t = &db.poses[pose].t_table_part;
+            let h = db.poses[pose].features.outline_height_m;
+            let fit = photometric_fit(check, cut);
+            match check
+                .render(t, &placement)
+                .and_then(|render| fit.refit(t, placement, mask, &render.0, h, !yaw_fixed(pose)))
+            {
+                Some(a) if grey_levels_agree(&a, params) => BlobVerdict::Identified {
+                    pose,
+                    placement: a.placement,
+                    deviation,
+                    edge_deviation_px,
+                },
+                _ => BlobVerdict::Rejected(Reason::NotSettled),
+            }
+        }
+        other => other,
+    };
     (verdict, scores, holes_px)
+}
+
+/// The photometric fit of the blob's grey levels (for a cut blob, on what of the table is
+/// seen).
+fn photometric_fit<'a>(check: &'a RenderCheck<'a>, cut: bool) -> PhotometricFit<'a> {
+    PhotometricFit {
+        image: check.image,
+        view: &check.view,
+        mesh: check.mesh,
+        dark_level: check.dark_level,
+        seen: cut.then_some(check.area),
+        lens_blur_px: &check.lens_blur_px,
+    }
+}
+
+/// Whether the part's shape, fitted to the grey levels, explains them everywhere to within
+/// the limit (or the noise).
+fn grey_levels_agree(a: &Alignment, params: &PerceptionParams) -> bool {
+    let limit = params
+        .max_grey_residual
+        .max(params.grey_noise_factor * a.noise_rms);
+    a.worst_patch_rms <= limit
 }
 
 /// Whether a photometric fit's minimum is well defined: converged, with a small standard

@@ -15,6 +15,7 @@
 //!
 //! Everything is a plain function of the image and the bundle's database: no I/O, no clock.
 
+mod coverage;
 mod error;
 mod identify;
 mod local_mask;
@@ -101,6 +102,14 @@ pub struct PerceptionParams {
     /// error): a part leaning on a wall can show a stable pose's silhouette where its high
     /// end is hidden, but that pose, lying flat there, would stand in the wall.
     pub wall_tolerance_m: f64,
+    /// The grey levels must agree with the identified pose's shape: after fitting the
+    /// part's coverage to them, no square of a few pixels may miss by more than this
+    /// root-mean-square residual (units of coverage, the contrast being 1) or
+    /// `grey_noise_factor` times the image's noise there, whichever is larger. A part
+    /// resting on a vertex, not settled, can show a stable pose's outline to within a fifth
+    /// of a pixel; its grey levels along the outline do not follow.
+    pub max_grey_residual: f64,
+    pub grey_noise_factor: f64,
 }
 
 impl Default for PerceptionParams {
@@ -125,6 +134,8 @@ impl Default for PerceptionParams {
             obstacle_height_m: 0.03,
             max_hidden_fraction: 0.2,
             wall_tolerance_m: 0.0002,
+            max_grey_residual: 0.155,
+            grey_noise_factor: 4.0,
         }
     }
 }
@@ -363,6 +374,8 @@ pub fn perceive_objects(
         area: &area,
         inner_size_m: model.inner_size_m,
         image: img,
+        dark_level: seg.threshold.level,
+        lens_blur_px: std::cell::Cell::new(None),
     };
     let smallest_part_m2 = db
         .poses

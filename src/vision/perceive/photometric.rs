@@ -1,4 +1,4 @@
-//! The yaw (and place) of a compact silhouette from the grey levels: the part rendered
+//! The place of a part from the grey levels (for a compact silhouette, its yaw): the part rendered
 //! supersampled at a candidate place, boxed down to the share of each pixel it covers and
 //! blurred a little as the lens does, is fitted to the image by least squares over the place
 //! and the local backlight and contrast.
@@ -8,46 +8,62 @@
 //! wide) whose pixels are mostly partly covered, so that a threshold keeps or drops them by
 //! chance. The grey levels of those pixels, `B - k c` for backlight `B`, contrast `k` and
 //! coverage `c`, move smoothly with the place: a Levenberg-Marquardt fit over
-//! `(x, y, yaw, B, k)`, its Jacobian by finite differences of renders, converges in a few
-//! steps from the binary estimate. Its curvature gives the yaw's standard error, which says
+//! `(x, y, yaw, B, k)`, its Jacobian by finite differences of renders (for a compact
+//! silhouette; see [`Window::compact`]), converges in a few steps from the binary estimate. Its curvature gives the yaw's standard error, which says
 //! whether the minimum is well defined; the caller decides what to accept.
 //!
-//! The renders are those of the actual camera (as the markers fixed it) cropped to a window
-//! around the blob and `SUPERSAMPLE` times finer: the same rays as the whole camera's
-//! supersampled image, for a few thousand pixels.
+//! Fitted from the outline's place instead ([`PhotometricFit::refit`], no yaw scan), the same
+//! model checks every identification: its residual over the worst square of a few pixels
+//! says whether the pose's shape explains the grey levels, and the fitted place is the
+//! reported one.
+//!
+//! The coverage is that of the actual camera (as the markers fixed it) over a window around
+//! the blob, filled at sub-pixels ([`super::coverage`]), which also gives its derivatives
+//! with respect to moving the part's image: for an elongated silhouette the Jacobian's
+//! position columns come with each render, and only the yaw's takes a second one.
+
+use std::cell::Cell;
 
 use nalgebra::{Isometry3, SMatrix, SVector};
 
+use super::coverage::{self, PixelWindow};
 use super::local_mask::LocalMask;
+use super::objects::InnerArea;
 use super::placement::Placement;
 use crate::geometry::TriMesh;
-use crate::vision::render::Renderer;
+use crate::vision::TableView;
 use crate::vision::segment::Mono8Image;
-use crate::vision::{PinholeCamera, TableView};
 
 /// The yaw scan that finds the basin of the fit: half range and step (the right yaw's basin
 /// is a few degrees wide: the plate's far end leaves its pixels), and how far from the best
 /// a yaw counts as another minimum.
 const SCAN_STEP_RAD: f64 = 0.035;
 const SCAN_SEPARATE_RAD: f64 = 0.06;
-/// Sub-pixels per pixel and axis of the coverage renders.
-const SUPERSAMPLE: u32 = 4;
 /// Pixels around the blob (and the first render) in the fitted window: the blur's reach.
 const WINDOW_MARGIN_PX: i64 = 4;
 /// Pixels within this Chebyshev distance of the blob or the render are fitted; farther ones
-/// (another object's halo, the backlight's slow gradient) carry nothing about the place.
+/// (the backlight's slow gradient) carry nothing about the place.
 const NEAR_PX: i64 = 3;
-/// The lens blur assumed by the model, pixels (the simulated camera's is 0.5-0.9 px; the fit
-/// is insensitive to it, being symmetric about an edge).
+/// The side of the squares of pixels over which the residual is judged: a few pixels of
+/// outline, where a wrong shape misses the grey levels together.
+const PATCH_PX: usize = 5;
+/// Pixels within this Chebyshev distance of another object's dark pixel are not fitted: its
+/// blurred edge reaches that far.
+const FOREIGN_PX: i64 = 3;
+/// The lens blur assumed by the yaw scan, pixels (the simulated camera's is 0.5-0.9 px; the
+/// place is insensitive to it, being symmetric about an edge). The fits then measure it.
 const BLUR_SIGMA_PX: f64 = 0.7;
+/// The range of lens blurs (pixels) searched, and the search's final bracket.
+const BLUR_RANGE_PX: [f64; 2] = [0.3, 1.8];
+const BLUR_TOLERANCE_PX: f64 = 0.02;
 /// The grey level at which the sensor saturates: a pixel there, where the model is at least
 /// as bright, says only "at least this bright".
 const SATURATED: f64 = 255.0;
-/// Finite-difference steps of the Jacobian: position (metres) and yaw (radians), each a
-/// fraction of a pixel at the far end of a part.
+/// Finite-difference steps of the Jacobian: position (metres, for compact silhouettes) and
+/// yaw (radians), each a fraction of a pixel at the far end of a part.
 const STEP_M: f64 = 3e-5;
 const STEP_RAD: f64 = 0.004;
-/// Levenberg-Marquardt iterations at most (each four renders), and the step below which the
+/// Levenberg-Marquardt iterations at most (each two renders), and the step below which the
 /// fit has converged (metres, radians).
 const MAX_ITERATIONS: usize = 6;
 const CONVERGED_M: f64 = 5e-6;
@@ -62,6 +78,14 @@ pub(crate) struct PhotometricFit<'a> {
     pub image: &'a Mono8Image,
     pub view: &'a TableView,
     pub mesh: &'a TriMesh,
+    /// Pixels at or below this grey level are dark: those not of the blob are another
+    /// object's (a part, a marker, a wall), which the model does not draw.
+    pub dark_level: u8,
+    /// For a blob cut by a wall or a marker: what of the table is seen (only there is fitted).
+    pub seen: Option<&'a InnerArea>,
+    /// The lens blur of the image (pixels), once measured: one lens and one focus for the
+    /// whole table, so the first fit measures it and the others take it.
+    pub lens_blur_px: &'a Cell<Option<f64>>,
 }
 
 /// The fitted place and how well it is defined.
@@ -81,6 +105,73 @@ pub(crate) struct Alignment {
     /// The SSD of the best other yaw (another basin) over the fit's: how far from
     /// ambiguous the yaw is (infinite without another basin).
     pub second_ratio: f64,
+    /// Root-mean-square residual of the worst `PATCH_PX` square of fitted pixels, in units
+    /// of coverage: where the part's shape misses the grey levels, if anywhere.
+    pub worst_patch_rms: f64,
+    /// Root-mean-square residual over the fitted pixels the part does not reach (coverage
+    /// below 1 %), in units of coverage: the sensor noise (and the backlight's unevenness).
+    pub noise_rms: f64,
+    /// The lens blur the fit measured, pixels.
+    pub blur_sigma_px: f64,
+}
+
+/// The root-mean-square grey residual of the worst `PATCH_PX x PATCH_PX` square of window
+/// pixels (only fitted pixels counted; squares with fewer than `2 PATCH_PX` of them
+/// skipped), and that of the fitted pixels the part does not reach.
+fn residual_spread(win: &Window, theta: &Params, c: &[f32]) -> (f64, f64) {
+    let (b, k) = (theta[3], theta[4]);
+    let (w, h) = (win.width, win.height);
+    // squared residuals and counts, zero where not fitted
+    let mut r2 = vec![0.0f64; w * h];
+    let mut fitted = vec![0u32; w * h];
+    let (mut bg_n, mut bg_s) = (0usize, 0.0);
+    for &(idx, grey) in &win.pixels {
+        let model = b - k * f64::from(c[idx]);
+        let e = if grey >= SATURATED && model >= SATURATED {
+            0.0
+        } else {
+            (grey - model).powi(2)
+        };
+        r2[idx] = e;
+        fitted[idx] = 1;
+        if c[idx] < 0.01 {
+            bg_n += 1;
+            bg_s += e;
+        }
+    }
+    // sums over squares by running sums along rows, then along columns
+    let p = PATCH_PX.min(w).min(h);
+    let rows = |a: &[f64]| -> Vec<f64> {
+        let mut out = vec![0.0; (w + 1 - p) * h];
+        for j in 0..h {
+            for i in 0..=w - p {
+                out[j * (w + 1 - p) + i] = a[j * w + i..j * w + i + p].iter().sum();
+            }
+        }
+        out
+    };
+    let n_rows = rows(&fitted.iter().map(|&x| f64::from(x)).collect::<Vec<_>>());
+    let s_rows = rows(&r2);
+    let ww = w + 1 - p;
+    let mut worst = 0.0f64;
+    for j in 0..=h - p {
+        for i in 0..ww {
+            let (mut n, mut s) = (0.0, 0.0);
+            for t in 0..p {
+                n += n_rows[(j + t) * ww + i];
+                s += s_rows[(j + t) * ww + i];
+            }
+            if n >= (2 * p) as f64 {
+                worst = worst.max(s / n);
+            }
+        }
+    }
+    let noise = if bg_n > 0 {
+        (bg_s / bg_n as f64).sqrt()
+    } else {
+        0.0
+    };
+    (worst.sqrt(), noise)
 }
 
 /// A window of image pixels and the ones fitted in it.
@@ -91,8 +182,34 @@ struct Window {
     height: usize,
     /// Window indices of the fitted pixels and their grey levels.
     pixels: Vec<(usize, f64)>,
-    /// A renderer of the window, `SUPERSAMPLE` times finer.
-    renderer: Renderer,
+    /// How the part's image moves per metre of the part along the table's x and y:
+    /// `[[du/dx, du/dy], [dv/dx, dv/dy]]`, pixels per metre.
+    px_per_m: [[f64; 2]; 2],
+    /// The lens blur of the model, pixels.
+    blur_sigma_px: f64,
+    /// A compact silhouette's fit: its yaw rests on a feature a pixel or two wide, where
+    /// the sub-pixel sampling makes the image-shift derivatives too coarse; the Jacobian's
+    /// position columns are then taken from renders, and the blur is measured again.
+    compact: bool,
+}
+
+impl Window {
+    fn pixels(&self) -> PixelWindow {
+        PixelWindow {
+            u0: self.u0,
+            v0: self.v0,
+            width: self.width,
+            height: self.height,
+        }
+    }
+}
+
+/// The modelled coverage of the window's pixels, blurred as the lens does, and its
+/// derivatives with respect to moving the part's image by a pixel along `u` and `v`.
+struct Modelled {
+    c: Vec<f32>,
+    d_du: Vec<f32>,
+    d_dv: Vec<f32>,
 }
 
 /// The result of [`PhotometricFit::yaw_scan`].
@@ -231,15 +348,71 @@ impl PhotometricFit<'_> {
         pivot_m: [f64; 2],
         height_m: f64,
     ) -> Option<Alignment> {
-        let win = self.window(obs_mask, start_render)?;
+        let mut win = self.window(obs_mask, start_render, pivot_m, height_m, true)?;
         let scan = self.yaw_scan(&win, t_table_part, &start, pivot_m, height_m)?;
-        let (best, c0, b, k) = scan.best;
-        let mut theta = Params::new(best.x_m, best.y_m, best.yaw_rad, b, k);
+        let (best, _, _, _) = scan.best;
+        let sharp = self.sharp_coverage(&win, t_table_part, &best)?;
+        win.blur_sigma_px = self.lens_blur(&win, &sharp.value);
+        let c0 = blur_all(&win, &sharp);
+        let (b, k) = linear_fit(&win, &c0.c)?;
+        let theta = Params::new(best.x_m, best.y_m, best.yaw_rad, b, k);
+        self.descend(&win, t_table_part, theta, c0, scan.second_ssd)
+    }
+
+    /// The image's lens blur: measured on `sharp` in `win` the first time, then remembered;
+    /// a compact silhouette's fit measures it again (its yaw rests on a feature a pixel or
+    /// two wide, whose grey levels the blur shapes).
+    fn lens_blur(&self, win: &Window, sharp: &[f32]) -> f64 {
+        if let Some(sigma) = self.lens_blur_px.get()
+            && !win.compact
+        {
+            return sigma;
+        }
+        let sigma = fit_blur(win, sharp);
+        if self.lens_blur_px.get().is_none() {
+            self.lens_blur_px.set(Some(sigma));
+        }
+        sigma
+    }
+
+    /// Fits the part of stable pose `t_table_part` to the grey levels around the blob
+    /// `obs_mask` from `start` (whose binary render is `start_render`) without a yaw scan:
+    /// for a place the outline already fixed, the fit's residual says whether the part's
+    /// shape explains the grey levels to within the noise. `None` as for [`Self::align`].
+    pub fn refit(
+        &self,
+        t_table_part: &Isometry3<f64>,
+        start: Placement,
+        obs_mask: &LocalMask,
+        start_render: &LocalMask,
+        height_m: f64,
+        compact: bool,
+    ) -> Option<Alignment> {
+        let centre = [start.x_m, start.y_m];
+        let mut win = self.window(obs_mask, start_render, centre, height_m, compact)?;
+        let sharp = self.sharp_coverage(&win, t_table_part, &start)?;
+        win.blur_sigma_px = self.lens_blur(&win, &sharp.value);
+        let c0 = blur_all(&win, &sharp);
+        let (b, k) = linear_fit(&win, &c0.c)?;
+        let theta = Params::new(start.x_m, start.y_m, start.yaw_rad, b, k);
+        self.descend(&win, t_table_part, theta, c0, f64::INFINITY)
+    }
+
+    /// Levenberg-Marquardt from `theta` (whose coverage is `c0`); `second_ssd` is the SSD
+    /// of the best other basin, if one is known.
+    fn descend(
+        &self,
+        win: &Window,
+        t_table_part: &Isometry3<f64>,
+        mut theta: Params,
+        c0: Modelled,
+        second_ssd: f64,
+    ) -> Option<Alignment> {
         let mut cov_now = c0;
-        let mut err_now = ssd(&win, &theta, &cov_now);
+        let mut err_now = ssd(win, &theta, &cov_now.c);
         let mut lambda = 1e-3;
         let mut converged = false;
-        let mut normal = self.normal_equations(&win, t_table_part, &theta, &cov_now)?;
+        let mut normal = self.normal_equations(win, t_table_part, &theta, &cov_now)?;
         for _ in 0..MAX_ITERATIONS {
             let (jtj, jtr) = normal;
             let mut damped = jtj;
@@ -252,13 +425,14 @@ impl PhotometricFit<'_> {
                 break;
             }
             let next = theta + step;
-            let c = self.coverage(&win, t_table_part, &placement_of(&next))?;
-            let e = ssd(&win, &next, &c);
+            let sharp = self.sharp_coverage(win, t_table_part, &placement_of(&next))?;
+            let c = blur_value(win, &sharp.value);
+            let e = ssd(win, &next, &c);
             if e <= err_now {
                 theta = next;
-                (cov_now, err_now) = (c, e);
+                (cov_now, err_now) = (with_derivatives(win, &sharp, c), e);
                 lambda = (lambda * 0.3).max(1e-6);
-                normal = self.normal_equations(&win, t_table_part, &theta, &cov_now)?;
+                normal = self.normal_equations(win, t_table_part, &theta, &cov_now)?;
             } else {
                 lambda *= 10.0;
             }
@@ -268,14 +442,18 @@ impl PhotometricFit<'_> {
         let sigma2 = err_now / (n - 5.0).max(1.0);
         let cov = jtj.try_inverse()?;
         let k = theta[4];
+        let (worst_patch, noise) = residual_spread(win, &theta, &cov_now.c);
         Some(Alignment {
+            worst_patch_rms: worst_patch / k.abs().max(1e-9),
+            noise_rms: noise / k.abs().max(1e-9),
+            blur_sigma_px: win.blur_sigma_px,
             placement: placement_of(&theta),
             yaw_sigma_rad: (sigma2 * cov[(2, 2)]).max(0.0).sqrt(),
             position_sigma_m: (sigma2 * cov[(0, 0)].max(cov[(1, 1)])).max(0.0).sqrt(),
             rms_coverage: (err_now / n.max(1.0)).sqrt() / k.abs().max(1e-9),
             contrast: k,
             converged,
-            second_ratio: scan.second_ssd / err_now.max(1e-9),
+            second_ratio: second_ssd / err_now.max(1e-9),
         })
     }
 
@@ -293,7 +471,7 @@ impl PhotometricFit<'_> {
         pivot_m: [f64; 2],
         height_m: f64,
     ) -> Option<YawScan> {
-        let c0 = self.coverage(win, t_table_part, start)?;
+        let c0 = blur_value(win, &self.sharp_coverage(win, t_table_part, start)?.value);
         let turn = ImageTurn::of(self.view, win, pivot_m, height_m)?;
         let n = (std::f64::consts::PI / SCAN_STEP_RAD).round() as i64;
         let profile: Vec<(f64, f64)> = (-n..n)
@@ -305,7 +483,7 @@ impl PhotometricFit<'_> {
         let minima = separate_minima(&profile);
         let exact = |d: f64| -> Option<(f64, Placement, Vec<f32>, f64, f64)> {
             let p = turned_about(start, pivot_m, d);
-            let c = self.coverage(win, t_table_part, &p)?;
+            let c = blur_value(win, &self.sharp_coverage(win, t_table_part, &p)?.value);
             let (b, k) = linear_fit(win, &c)?;
             let e = ssd(win, &Params::new(p.x_m, p.y_m, p.yaw_rad, b, k), &c);
             Some((e, p, c, b, k))
@@ -324,7 +502,14 @@ impl PhotometricFit<'_> {
 
     /// The window around the blob and the first render, its fitted pixels (those near
     /// either) and a renderer of it. `None` when it leaves the image.
-    fn window(&self, obs: &LocalMask, render: &LocalMask) -> Option<Window> {
+    fn window(
+        &self,
+        obs: &LocalMask,
+        render: &LocalMask,
+        centre_m: [f64; 2],
+        height_m: f64,
+        compact: bool,
+    ) -> Option<Window> {
         let m = WINDOW_MARGIN_PX;
         let u0 = obs.u0.min(render.u0) - m;
         let v0 = obs.v0.min(render.v0) - m;
@@ -338,96 +523,115 @@ impl PhotometricFit<'_> {
             return None;
         }
         let (width, height) = ((u1 - u0) as usize, (v1 - v0) as usize);
-        let near = near_mask(u0, v0, width, height, |u, v| {
+        let near = near_mask(u0, v0, width, height, NEAR_PX, |u, v| {
             obs.get(u, v) || render.get(u, v)
+        });
+        let foreign = near_mask(u0, v0, width, height, FOREIGN_PX, |u, v| {
+            u >= 0
+                && v >= 0
+                && !obs.get(u, v)
+                && self
+                    .image
+                    .get(u as u32, v as u32)
+                    .is_some_and(|g| g <= self.dark_level)
         });
         let mut pixels = Vec::new();
         for j in 0..height {
             let row = self.image.row((v0 + j as i64) as u32);
             for i in 0..width {
-                if near[j * width + i] {
+                let (u, v) = (u0 + i as i64, v0 + j as i64);
+                if near[j * width + i]
+                    && !foreign[j * width + i]
+                    && self.seen.is_none_or(|a| a.contains(u, v))
+                {
                     pixels.push((j * width + i, f64::from(row[(u0 + i as i64) as usize])));
                 }
             }
         }
-        let camera = crop_supersampled(&self.view.camera, u0, v0, width, height);
+        // the image's motion per metre of the part, at the outline's height
+        let at = |dx: f64, dy: f64| {
+            self.view
+                .table_to_pixel([centre_m[0] + dx, centre_m[1] + dy, height_m])
+        };
+        let (c, ax, ay) = (at(0.0, 0.0)?, at(1e-4, 0.0)?, at(0.0, 1e-4)?);
+        let px_per_m = [
+            [(ax[0] - c[0]) * 1e4, (ay[0] - c[0]) * 1e4],
+            [(ax[1] - c[1]) * 1e4, (ay[1] - c[1]) * 1e4],
+        ];
         Some(Window {
             u0,
             v0,
             width,
             height,
             pixels,
-            renderer: Renderer::new(&camera),
+            px_per_m,
+            blur_sigma_px: BLUR_SIGMA_PX,
+            compact,
         })
     }
 
-    /// The share of each window pixel the part at `p` covers, blurred as the lens does.
-    /// `None` when the part cannot be rendered there.
-    fn coverage(
+    /// The share of each window pixel the part at `p` covers (no blur).
+    fn sharp_coverage(
         &self,
         win: &Window,
         t_table_part: &Isometry3<f64>,
         p: &Placement,
-    ) -> Option<Vec<f32>> {
+    ) -> Option<coverage::Coverage> {
         let t_camera_part = self.view.t_table_camera.inverse() * p.t_table_place() * t_table_part;
-        let m = win.renderer.render_silhouette(self.mesh, &t_camera_part)?;
-        let f = SUPERSAMPLE as usize;
-        let mut c = vec![0f32; win.width * win.height];
-        let unit = 1.0 / (f * f) as f32;
-        for j in 0..m.height as usize {
-            let v = (m.v0 as usize + j) / f;
-            if v >= win.height {
-                break;
-            }
-            let row = &m.hit[j * m.width as usize..(j + 1) * m.width as usize];
-            for (i, _) in row.iter().enumerate().filter(|(_, h)| **h) {
-                let u = (m.u0 as usize + i) / f;
-                if u < win.width {
-                    c[v * win.width + u] += unit;
-                }
-            }
-        }
-        Some(blurred(&c, win.width, win.height, BLUR_SIGMA_PX))
+        coverage::coverage(&self.view.camera, &win.pixels(), self.mesh, &t_camera_part)
     }
 
-    /// `J^T J` and `J^T r` of the residuals at `theta` (whose coverage is `c0`), the place's
-    /// columns by forward differences of renders.
+    /// `J^T J` and `J^T r` of the residuals at `theta` (whose coverage is `c0`): the
+    /// position's columns from the image-shift derivatives, the yaw's by a forward
+    /// difference of renders.
     fn normal_equations(
         &self,
         win: &Window,
         t_table_part: &Isometry3<f64>,
         theta: &Params,
-        c0: &[f32],
+        c0: &Modelled,
     ) -> Option<(SMatrix<f64, 5, 5>, Params)> {
-        let p = placement_of(theta);
-        let steps = [STEP_M, STEP_M, STEP_RAD];
-        let mut moved: Vec<Vec<f32>> = Vec::with_capacity(3);
-        for (axis, h) in steps.iter().enumerate() {
-            let mut q = p;
-            match axis {
-                0 => q.x_m += h,
-                1 => q.y_m += h,
-                _ => q.yaw_rad += h,
+        let mut q = placement_of(theta);
+        q.yaw_rad += STEP_RAD;
+        let turned = blur_value(win, &self.sharp_coverage(win, t_table_part, &q)?.value);
+        // the position's columns by renders too, when asked
+        let moved = match win.compact {
+            false => None,
+            true => {
+                let mut along_x = placement_of(theta);
+                along_x.x_m += STEP_M;
+                let mut along_y = placement_of(theta);
+                along_y.y_m += STEP_M;
+                let c = |p: &Placement| -> Option<Vec<f32>> {
+                    Some(blur_value(
+                        win,
+                        &self.sharp_coverage(win, t_table_part, p)?.value,
+                    ))
+                };
+                Some((c(&along_x)?, c(&along_y)?))
             }
-            moved.push(self.coverage(win, t_table_part, &q)?);
-        }
+        };
         let (b, k) = (theta[3], theta[4]);
+        let [[ux, uy], [vx, vy]] = win.px_per_m;
         let mut jtj = SMatrix::<f64, 5, 5>::zeros();
         let mut jtr = Params::zeros();
         for &(idx, grey) in &win.pixels {
-            let c = f64::from(c0[idx]);
+            let c = f64::from(c0.c[idx]);
             let model = b - k * c;
             if grey >= SATURATED && model >= SATURATED {
                 continue;
             }
             let r = grey - model;
             // r = I - B + k c: d/dB = -1, d/dk = c, d/dplace = k dc/dplace
-            let mut j = Params::zeros();
-            for (axis, h) in steps.iter().enumerate() {
-                j[axis] = k * (f64::from(moved[axis][idx]) - c) / h;
-            }
-            j[3] = -1.0;
-            j[4] = c;
+            let (du, dv) = (f64::from(c0.d_du[idx]), f64::from(c0.d_dv[idx]));
+            let (jx, jy) = match &moved {
+                Some((along_x, along_y)) => (
+                    k * (f64::from(along_x[idx]) - c) / STEP_M,
+                    k * (f64::from(along_y[idx]) - c) / STEP_M,
+                ),
+                None => (k * (du * ux + dv * vx), k * (du * uy + dv * vy)),
+            };
+            let j = Params::new(jx, jy, k * (f64::from(turned[idx]) - c) / STEP_RAD, -1.0, c);
             jtj += j * j.transpose();
             jtr += j * r;
         }
@@ -496,45 +700,23 @@ fn is_small(step: &Params) -> bool {
     step[0].abs() < CONVERGED_M && step[1].abs() < CONVERGED_M && step[2].abs() < CONVERGED_RAD
 }
 
-/// `camera` cropped to the window of `width x height` pixels from `(u0, v0)` and made
-/// `SUPERSAMPLE` times finer: sub-pixel `(U, V)` covers `[U, U + 1) / SUPERSAMPLE` of the
-/// window's pixel coordinates (the distortion acts on normalised coordinates, so shifting
-/// the principal point crops exactly).
-fn crop_supersampled(
-    camera: &PinholeCamera,
-    u0: i64,
-    v0: i64,
-    width: usize,
-    height: usize,
-) -> PinholeCamera {
-    let f = f64::from(SUPERSAMPLE);
-    PinholeCamera {
-        width_px: width as u32 * SUPERSAMPLE,
-        height_px: height as u32 * SUPERSAMPLE,
-        fx: camera.fx * f,
-        fy: camera.fy * f,
-        cx: (camera.cx - u0 as f64) * f,
-        cy: (camera.cy - v0 as f64) * f,
-        skew: camera.skew * f,
-        d: camera.d,
-    }
-}
-
-/// The window pixels within `NEAR_PX` (Chebyshev) of a pixel where `set(u, v)` holds.
+/// The window pixels within `r` (Chebyshev) of a pixel where `set(u, v)` holds (pixels up
+/// to `r` outside the window counted too).
 fn near_mask(
     u0: i64,
     v0: i64,
     width: usize,
     height: usize,
+    r: i64,
     set: impl Fn(i64, i64) -> bool,
 ) -> Vec<bool> {
-    let r = NEAR_PX;
     let (w, h) = (width as i64, height as i64);
-    // rows first, then columns: a square dilation
-    let mut rows = vec![false; width * height];
-    for j in 0..h {
-        for i in 0..w {
-            if set(u0 + i, v0 + j) {
+    // rows first (over the window's rows and `r` beyond), then columns: a square dilation
+    let rows_h = h + 2 * r;
+    let mut rows = vec![false; (w * rows_h) as usize];
+    for j in 0..rows_h {
+        for i in -r..w + r {
+            if set(u0 + i, v0 + j - r) {
                 for di in (i - r).max(0)..=(i + r).min(w - 1) {
                     rows[(j * w + di) as usize] = true;
                 }
@@ -544,50 +726,95 @@ fn near_mask(
     let mut out = vec![false; width * height];
     for j in 0..h {
         for i in 0..w {
-            if rows[(j * w + i) as usize] {
-                for dj in (j - r).max(0)..=(j + r).min(h - 1) {
-                    out[(dj * w + i) as usize] = true;
-                }
-            }
+            out[(j * w + i) as usize] = (j..=j + 2 * r).any(|jj| rows[(jj * w + i) as usize]);
         }
     }
     out
 }
 
+/// The coverage `sharp` and its derivatives blurred by the window's lens blur.
+fn blur_all(win: &Window, sharp: &coverage::Coverage) -> Modelled {
+    with_derivatives(win, sharp, blur_value(win, &sharp.value))
+}
+
+/// The coverage `sharp.value` blurred by the window's lens blur.
+fn blur_value(win: &Window, sharp: &[f32]) -> Vec<f32> {
+    blurred(sharp, win.width, win.height, win.blur_sigma_px)
+}
+
+/// The blurred coverage `c` of `sharp` with its derivatives blurred alike.
+fn with_derivatives(win: &Window, sharp: &coverage::Coverage, c: Vec<f32>) -> Modelled {
+    Modelled {
+        c,
+        d_du: blur_value(win, &sharp.d_du),
+        d_dv: blur_value(win, &sharp.d_dv),
+    }
+}
+
+/// The lens blur (pixels) that best explains the window's grey levels with the sharp
+/// coverage `sharp`, backlight and contrast fitted linearly at each: a golden-section search
+/// over `BLUR_RANGE_PX` (the residual is unimodal in the blur: one edge profile widening).
+fn fit_blur(win: &Window, sharp: &[f32]) -> f64 {
+    let cost = |sigma: f64| -> f64 {
+        let c = blurred(sharp, win.width, win.height, sigma);
+        linear_fit(win, &c).map_or(f64::INFINITY, |(b, k)| {
+            ssd(win, &Params::new(0.0, 0.0, 0.0, b, k), &c)
+        })
+    };
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let [mut a, mut b] = BLUR_RANGE_PX;
+    let (mut x1, mut x2) = (b - g * (b - a), a + g * (b - a));
+    let (mut f1, mut f2) = (cost(x1), cost(x2));
+    while b - a > BLUR_TOLERANCE_PX {
+        if f1 <= f2 {
+            (b, x2, f2) = (x2, x1, f1);
+            x1 = b - g * (b - a);
+            f1 = cost(x1);
+        } else {
+            (a, x1, f1) = (x1, x2, f2);
+            x2 = a + g * (b - a);
+            f2 = cost(x2);
+        }
+    }
+    0.5 * (a + b)
+}
+
 /// Separable Gaussian blur of standard deviation `sigma_px` (kernel to 3 sigma, zero
 /// outside the window: the part's coverage is zero there).
 fn blurred(c: &[f32], width: usize, height: usize, sigma_px: f64) -> Vec<f32> {
-    let r = (3.0 * sigma_px).ceil() as i64;
-    let mut kernel: Vec<f32> = (-r..=r)
-        .map(|i| (-(i * i) as f64 / (2.0 * sigma_px * sigma_px)).exp() as f32)
+    let r = (3.0 * sigma_px).ceil() as usize;
+    let mut kernel: Vec<f32> = (0..=2 * r)
+        .map(|i| {
+            let d = i as f64 - r as f64;
+            (-(d * d) / (2.0 * sigma_px * sigma_px)).exp() as f32
+        })
         .collect();
     let s: f32 = kernel.iter().sum();
     kernel.iter_mut().for_each(|x| *x /= s);
-    let (w, h) = (width as i64, height as i64);
+    // along rows: each row padded with r zeros on both sides
     let mut tmp = vec![0f32; c.len()];
-    for j in 0..h {
-        for i in 0..w {
-            let mut acc = 0.0;
-            for (t, kv) in (-r..=r).zip(&kernel) {
-                let x = i + t;
-                if x >= 0 && x < w {
-                    acc += kv * c[(j * w + x) as usize];
-                }
-            }
-            tmp[(j * w + i) as usize] = acc;
+    let mut padded = vec![0f32; width + 2 * r];
+    for (row, out) in c.chunks_exact(width).zip(tmp.chunks_exact_mut(width)) {
+        padded[r..r + width].copy_from_slice(row);
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = padded[i..i + 2 * r + 1]
+                .iter()
+                .zip(&kernel)
+                .map(|(a, k)| a * k)
+                .sum();
         }
     }
+    // along columns: whole rows weighted and added (rows outside the window are zero)
     let mut out = vec![0f32; c.len()];
-    for j in 0..h {
-        for i in 0..w {
-            let mut acc = 0.0;
-            for (t, kv) in (-r..=r).zip(&kernel) {
-                let y = j + t;
-                if y >= 0 && y < h {
-                    acc += kv * tmp[(y * w + i) as usize];
-                }
+    for j in 0..height {
+        let o = &mut out[j * width..(j + 1) * width];
+        for (t, k) in kernel.iter().enumerate() {
+            let Some(src) = (j + t).checked_sub(r).filter(|&y| y < height) else {
+                continue;
+            };
+            for (a, b) in o.iter_mut().zip(&tmp[src * width..(src + 1) * width]) {
+                *a += k * b;
             }
-            out[(j * w + i) as usize] = acc;
         }
     }
     out

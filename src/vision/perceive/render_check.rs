@@ -8,6 +8,8 @@
 //! blob's (two or three renders converge to well under a pixel), and the XOR that remains is
 //! the sub-pixel floor for the right pose and the true difference for a wrong one.
 
+use std::cell::Cell;
+
 use nalgebra::Isometry3;
 
 use super::local_mask::{LocalMask, Moments};
@@ -36,8 +38,12 @@ pub(crate) struct RenderCheck<'a> {
     pub area: &'a InnerArea,
     /// The table's inner size (between the walls), metres.
     pub inner_size_m: [f64; 2],
-    /// The grey image, for the photometric fit of a compact silhouette's yaw.
+    /// The grey image, for the photometric fits.
     pub image: &'a Mono8Image,
+    /// The segmentation's threshold: pixels at or below it are dark.
+    pub dark_level: u8,
+    /// The image's lens blur, pixels, once a photometric fit has measured it.
+    pub lens_blur_px: Cell<Option<f64>>,
 }
 
 /// How to refine: on which plane to compare the moments, whether the silhouette fixes the

@@ -1,0 +1,341 @@
+//! The share of each pixel of a window that a part covers, for the photometric fits: the
+//! part's triangles projected through the camera (its distortion applied at the vertices)
+//! and filled at `SUPERSAMPLE x SUPERSAMPLE` sub-pixel centres per pixel.
+//!
+//! A sub-pixel is covered when its centre lies in a triangle, as the renderer's rays decide
+//! ([`crate::vision::render`]); the edges between projected vertices are taken straight (over
+//! a triangle a few pixels long the distortion bends an edge by far less than 1e-3 px), and
+//! the triangles facing away from the camera are skipped (a closed mesh's front faces cover
+//! its silhouette). Filling triangles costs about their area in sub-pixels, a fraction of
+//! casting a ray through every sub-pixel of their boxes, and needs no table of rays.
+//!
+//! The same sub-pixel mask, summed one sub-pixel to either side, gives the coverage of the
+//! part moved by a quarter of a pixel along `u` or `v`: the derivatives of the coverage with
+//! respect to an image shift, at no further cost.
+
+use nalgebra::{Isometry3, Point2};
+
+use crate::geometry::TriMesh;
+use crate::vision::PinholeCamera;
+
+/// Sub-pixels per pixel and axis.
+pub(crate) const SUPERSAMPLE: usize = 4;
+
+/// A window of the image: pixels `[u0, u0 + width) x [v0, v0 + height)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct PixelWindow {
+    pub u0: i64,
+    pub v0: i64,
+    pub width: usize,
+    pub height: usize,
+}
+
+/// The coverage of a window's pixels (row-major, in `[0, 1]`) and its derivatives with
+/// respect to moving the part's image by one pixel along `u` and along `v`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Coverage {
+    pub value: Vec<f32>,
+    pub d_du: Vec<f32>,
+    pub d_dv: Vec<f32>,
+}
+
+/// The coverage of `window` by `mesh` at `t_camera_part` seen by `camera`. `None` when a
+/// vertex is behind the camera or does not project (the part is not in front of it).
+pub(crate) fn coverage(
+    camera: &PinholeCamera,
+    window: &PixelWindow,
+    mesh: &TriMesh,
+    t_camera_part: &Isometry3<f64>,
+) -> Option<Coverage> {
+    let f = SUPERSAMPLE as f64;
+    let mut cam = Vec::with_capacity(mesh.vertices.len());
+    let mut sub = Vec::with_capacity(mesh.vertices.len());
+    for v in &mesh.vertices {
+        let p = t_camera_part * v;
+        let px = camera.project(&p)?;
+        if !(px.x.is_finite() && px.y.is_finite()) {
+            return None;
+        }
+        cam.push(p);
+        // sub-pixel coordinates of the window: sub-pixel (U, V) has its centre at U + 0.5
+        sub.push(Point2::new(
+            (px.x - window.u0 as f64) * f,
+            (px.y - window.v0 as f64) * f,
+        ));
+    }
+    // one sub-pixel of margin on each side, for the shifted sums
+    let (sw, sh) = (
+        window.width * SUPERSAMPLE + 2,
+        window.height * SUPERSAMPLE + 2,
+    );
+    let mut mask = vec![0u8; sw * sh];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        if a.max(b).max(c) >= cam.len() {
+            continue;
+        }
+        let n = (cam[b] - cam[a]).cross(&(cam[c] - cam[a]));
+        // counter-clockwise seen from outside: facing the camera when the normal points at it
+        if n.dot(&cam[a].coords) >= 0.0 {
+            continue;
+        }
+        fill_triangle(&mut mask, sw, sh, [sub[a], sub[b], sub[c]]);
+    }
+    Some(block_sums(&mask, sw, window))
+}
+
+/// Sets the sub-pixels of `mask` (`sw x sh`, sub-pixel `(U, V)` at index `(V + 1) * sw + U +
+/// 1`, one of margin around) whose centres lie in the triangle `p` (edges included).
+fn fill_triangle(mask: &mut [u8], sw: usize, sh: usize, p: [Point2<f64>; 3]) {
+    let y_lo = p.iter().map(|q| q.y).fold(f64::INFINITY, f64::min);
+    let y_hi = p.iter().map(|q| q.y).fold(f64::NEG_INFINITY, f64::max);
+    // rows V whose centre V + 0.5 lies in [y_lo, y_hi], within the mask (margin included)
+    let first = ((y_lo - 0.5).ceil() as i64).max(-1);
+    let last = ((y_hi - 0.5).floor() as i64).min(sh as i64 - 2);
+    for v in first..=last {
+        let yc = v as f64 + 0.5;
+        let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for k in 0..3 {
+            let (s, e) = (p[k], p[(k + 1) % 3]);
+            if (s.y <= yc && yc <= e.y) || (e.y <= yc && yc <= s.y) {
+                let x = if (e.y - s.y).abs() < 1e-12 {
+                    x_lo = x_lo.min(s.x.min(e.x));
+                    s.x.max(e.x)
+                } else {
+                    s.x + (yc - s.y) * (e.x - s.x) / (e.y - s.y)
+                };
+                x_lo = x_lo.min(x);
+                x_hi = x_hi.max(x);
+            }
+        }
+        let c0 = ((x_lo - 0.5).ceil() as i64).max(-1);
+        let c1 = ((x_hi - 0.5).floor() as i64).min(sw as i64 - 2);
+        if c0 > c1 {
+            continue;
+        }
+        let row = (v + 1) as usize * sw;
+        mask[row + (c0 + 1) as usize..=row + (c1 + 1) as usize].fill(1);
+    }
+}
+
+/// The coverage of each window pixel from the sub-pixel mask, and its change when the mask
+/// moves one sub-pixel either way along each axis (a central difference, per pixel of
+/// motion).
+///
+/// Moved by +1 sub-pixel along `u`, the block of pixel `i` (sub-pixel columns `[f i, f i +
+/// f)`) gains column `f i - 1` and loses `f i + f - 1`; moved by -1 it gains `f i + f` and
+/// loses `f i`. The difference of the two over two sub-pixels of motion involves only the
+/// two columns on each side of the block's edges; likewise along `v`.
+fn block_sums(mask: &[u8], sw: usize, window: &PixelWindow) -> Coverage {
+    let f = SUPERSAMPLE;
+    let (w, h) = (window.width, window.height);
+    let sh = mask.len() / sw;
+    // per sub-pixel row: the sum over each pixel's block of columns, and the two columns
+    // on either side of each block's left and right edges
+    let mut inner = vec![0u16; sh * w];
+    let mut left = vec![0u16; sh * w];
+    let mut right = vec![0u16; sh * w];
+    for sv in 0..sh {
+        let row = &mask[sv * sw..(sv + 1) * sw];
+        for i in 0..w {
+            // sub-pixel U sits at index U + 1
+            let b = &row[i * f..i * f + f + 2];
+            inner[sv * w + i] = b[1..=f].iter().map(|&x| u16::from(x)).sum();
+            left[sv * w + i] = u16::from(b[0]) + u16::from(b[1]);
+            right[sv * w + i] = u16::from(b[f]) + u16::from(b[f + 1]);
+        }
+    }
+    let n = w * h;
+    let (mut value, mut d_du, mut d_dv) = (vec![0f32; n], vec![0f32; n], vec![0f32; n]);
+    let unit = 1.0 / (f * f) as f32;
+    let per_px = f as f32 / 2.0;
+    for j in 0..h {
+        // sub-pixel rows of the block: indices j f + 1 ..= j f + f
+        let rows = j * f + 1..j * f + f + 1;
+        for i in 0..w {
+            let at = |a: &[u16], sv: usize| f32::from(a[sv * w + i]);
+            let s: f32 = rows.clone().map(|sv| at(&inner, sv)).sum();
+            let l: f32 = rows.clone().map(|sv| at(&left, sv)).sum();
+            let r: f32 = rows.clone().map(|sv| at(&right, sv)).sum();
+            let top = at(&inner, j * f) + at(&inner, j * f + 1);
+            let bottom = at(&inner, j * f + f) + at(&inner, j * f + f + 1);
+            let idx = j * w + i;
+            value[idx] = s * unit;
+            d_du[idx] = (l - r) * unit * per_px;
+            d_dv[idx] = (top - bottom) * unit * per_px;
+        }
+    }
+    Coverage { value, d_du, d_dv }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
+
+    fn camera() -> PinholeCamera {
+        PinholeCamera {
+            width_px: 200,
+            height_px: 200,
+            fx: 1000.0,
+            fy: 1000.0,
+            cx: 100.0,
+            cy: 100.0,
+            skew: 0.0,
+            d: [0.0; 5],
+        }
+    }
+
+    /// A square plate `side` metres wide, 1 mm thick, centred on the origin in x and y.
+    fn plate(side: f64) -> TriMesh {
+        let h = side / 2.0;
+        let mut vertices = Vec::new();
+        for z in [0.0, 1e-3] {
+            for (x, y) in [(-h, -h), (h, -h), (h, h), (-h, h)] {
+                vertices.push(Point3::new(x, y, z));
+            }
+        }
+        // bottom (0..4) seen from below, top (4..8) from above, then the sides
+        let triangles = vec![
+            [0, 2, 1],
+            [0, 3, 2],
+            [4, 5, 6],
+            [4, 6, 7],
+            [0, 1, 5],
+            [0, 5, 4],
+            [1, 2, 6],
+            [1, 6, 5],
+            [2, 3, 7],
+            [2, 7, 6],
+            [3, 0, 4],
+            [3, 4, 7],
+        ];
+        TriMesh {
+            vertices,
+            triangles,
+        }
+    }
+
+    /// The plate seen from 1 m above (top towards the camera), its centre at pixel `c`.
+    fn pose(c: [f64; 2]) -> Isometry3<f64> {
+        // camera looks down +z: turn the plate over so its top faces the camera
+        Isometry3::from_parts(
+            Translation3::new((c[0] - 100.0) / 1000.0, (c[1] - 100.0) / 1000.0, 1.0),
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+        )
+    }
+
+    #[test]
+    fn a_square_covers_its_area_and_fractions_at_its_edges() {
+        // 10.3 mm at 1 m and f = 1000 px: 10.3 px wide (top face at 0.999 m: 10.31 px)
+        let win = PixelWindow {
+            u0: 80,
+            v0: 80,
+            width: 40,
+            height: 40,
+        };
+        let c = coverage(&camera(), &win, &plate(0.0103), &pose([100.0, 100.0])).unwrap();
+        let total: f32 = c.value.iter().sum();
+        let side = 10.3 / 0.999;
+        // sub-pixel sampling: the area is within a sub-pixel row and column of the exact
+        assert!(
+            (f64::from(total) - side * side).abs() < 2.0 * side / SUPERSAMPLE as f64,
+            "{total} vs {}",
+            side * side
+        );
+        // the pixel at the centre is covered, one far away is not
+        assert_eq!(c.value[20 * 40 + 20], 1.0);
+        assert_eq!(c.value[2 * 40 + 2], 0.0);
+    }
+
+    #[test]
+    fn the_shift_derivatives_are_the_edges_length() {
+        // moving the square's image by du along u uncovers its left edge and covers pixels
+        // past its right edge: the coverage of each half changes by the edge length times du
+        let win = PixelWindow {
+            u0: 70,
+            v0: 70,
+            width: 60,
+            height: 60,
+        };
+        let c = coverage(&camera(), &win, &plate(0.0203), &pose([100.1, 99.8])).unwrap();
+        let side = 20.3 / 0.999;
+        let half_sum = |d: &[f32], left: bool, along_u: bool| -> f64 {
+            let mut s = 0.0;
+            for j in 0..60 {
+                for i in 0..60 {
+                    let k = if along_u { i } else { j };
+                    if (k < 30) == left {
+                        s += f64::from(d[j * 60 + i]);
+                    }
+                }
+            }
+            s
+        };
+        // sub-pixel rows: the edge's sampled length is within half a sub-pixel per end
+        let tol = 1.0 / SUPERSAMPLE as f64;
+        for along_u in [true, false] {
+            let d = if along_u { &c.d_du } else { &c.d_dv };
+            let (l, r) = (half_sum(d, true, along_u), half_sum(d, false, along_u));
+            assert!((l + side).abs() < tol, "{along_u}: {l} vs -{side}");
+            assert!((r - side).abs() < tol, "{along_u}: {r} vs {side}");
+        }
+        // and a motion along u changes nothing along v's halves in sum
+        let cross = half_sum(&c.d_du, true, false);
+        assert!(cross.abs() < 1e-6, "{cross}");
+    }
+
+    #[test]
+    fn the_coverage_is_the_ray_casters_at_sub_pixels() {
+        // a plate turned and tilted, seen off-centre through a distorting lens: the filled
+        // sub-pixels are those whose rays the renderer finds the part on
+        let cam = PinholeCamera {
+            d: [-0.08, 0.05, 0.0004, -0.0003, 0.0],
+            ..camera()
+        };
+        let t = Isometry3::from_parts(
+            Translation3::new(0.035, -0.03, 0.5),
+            UnitQuaternion::from_euler_angles(2.8, 0.3, 0.7),
+        );
+        let mesh = plate(0.012);
+        let fine = crate::sim::optics::supersampled(&cam, SUPERSAMPLE as u32);
+        let hits = crate::vision::render::Renderer::new(&fine)
+            .render_silhouette(&mesh, &t)
+            .unwrap();
+        let win = PixelWindow {
+            u0: 150,
+            v0: 20,
+            width: 50,
+            height: 50,
+        };
+        let c = coverage(&cam, &win, &mesh, &t).unwrap();
+        let f = SUPERSAMPLE as u32;
+        let (mut differ, mut edge) = (0.0f32, 0.0f32);
+        for j in 0..win.height {
+            for i in 0..win.width {
+                let mut n = 0u32;
+                for t in 0..f {
+                    for q in 0..f {
+                        let (u, v) = (
+                            (win.u0 as u32 + i as u32) * f + q,
+                            (win.v0 as u32 + j as u32) * f + t,
+                        );
+                        n += u32::from(hits.hit_at(u, v));
+                    }
+                }
+                let ray_cast = n as f32 / (f * f) as f32;
+                let filled = c.value[j * win.width + i];
+                differ += (ray_cast - filled).abs() * (f * f) as f32;
+                if ray_cast > 0.0 && ray_cast < 1.0 {
+                    edge += 1.0;
+                }
+            }
+        }
+        // the part is in the window, and the two agree but for sub-pixels on an edge
+        assert!(edge > 50.0, "{edge} edge pixels");
+        assert!(
+            differ <= 0.02 * edge,
+            "{differ} sub-pixels differ, {edge} edge pixels"
+        );
+    }
+}
