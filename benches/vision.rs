@@ -203,7 +203,7 @@ fn bench_perceive(c: &mut Criterion) {
         }
     };
     let params = PerceptionParams::default();
-    let model = PerceptionModel::new(&cell, &db, &renderer, &params);
+    let model = PerceptionModel::new(&cell, &db, &params);
     let sim = LightTableSim::new(&cell, SimParams::default()).expect("simulator");
     let images: Vec<Mono8Image> = (0..4)
         .map(|i| {

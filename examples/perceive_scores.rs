@@ -6,9 +6,7 @@
 //! `cargo run --release --example perceive_scores -- IMAGE.png`
 use pickcell::cell::Cell;
 use pickcell::precompute::CellBundle;
-use pickcell::vision::PinholeCamera;
 use pickcell::vision::perceive::{PerceptionModel, PerceptionParams, perceive};
-use pickcell::vision::render::Renderer;
 use pickcell::vision::segment::Mono8Image;
 
 fn main() {
@@ -19,9 +17,8 @@ fn main() {
     let cell = Cell::default_cell().unwrap();
     let bundle =
         CellBundle::read(std::path::Path::new("default_cell.bundle"), &cell.digest).unwrap();
-    let renderer = Renderer::new(&PinholeCamera::from_spec(&cell.file.camera));
     let params = PerceptionParams::default();
-    let model = PerceptionModel::new(&cell, &bundle.content.reference, &renderer, &params);
+    let model = PerceptionModel::new(&cell, &bundle.content.reference, &params);
     let img = Mono8Image::decode(&std::fs::read(&path).unwrap()).unwrap();
     let scene = perceive(&img, &model).unwrap();
     for o in &scene.objects {

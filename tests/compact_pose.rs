@@ -50,7 +50,7 @@ fn db() -> &'static ReferenceDb {
 fn compact_poses_are_identified_with_their_true_yaw() {
     let cell = cell();
     let params = PerceptionParams::default();
-    let model = PerceptionModel::new(cell, db(), renderer(), &params);
+    let model = PerceptionModel::new(cell, db(), &params);
     let sim = LightTableSim::new(cell, SimParams::default()).expect("simulator");
     let (mut settled, mut identified) = (0, 0);
     for index in IMAGES {

@@ -48,7 +48,7 @@ fn db() -> &'static ReferenceDb {
 fn identified_parts_are_in_their_true_pose_and_place() {
     let cell = cell();
     let params = PerceptionParams::default();
-    let model = PerceptionModel::new(cell, db(), renderer(), &params);
+    let model = PerceptionModel::new(cell, db(), &params);
     let sim = LightTableSim::new(cell, SimParams::default()).expect("simulator");
     let mut total = VisionScore::default();
     for index in 0..16 {
@@ -148,7 +148,7 @@ fn one_sided_silhouettes_equal_full_renders() {
 fn parts_by_walls_and_markers_are_identified_and_leaning_ones_never() {
     let cell = cell();
     let params = PerceptionParams::default();
-    let model = PerceptionModel::new(cell, db(), renderer(), &params);
+    let model = PerceptionModel::new(cell, db(), &params);
     let sim = LightTableSim::new(
         cell,
         SimParams {
@@ -198,7 +198,7 @@ fn parts_by_walls_and_markers_are_identified_and_leaning_ones_never() {
 fn a_leaning_part_is_not_taken_for_a_flat_pose_standing_in_the_wall() {
     let cell = cell();
     let params = PerceptionParams::default();
-    let model = PerceptionModel::new(cell, db(), renderer(), &params);
+    let model = PerceptionModel::new(cell, db(), &params);
     let sim = LightTableSim::new(cell, SimParams::default()).expect("simulator");
     for index in [244, 282, 386, 484] {
         let (image, labels) = sim.image_with_labels(1, index);
@@ -223,7 +223,7 @@ fn an_unsettled_part_showing_a_stable_outline_is_refused() {
     let sim = LightTableSim::new(cell, SimParams::default()).expect("simulator");
     let cases = [(1, 161), (1, 371), (2, 187), (3, 119)];
     let false_ids = |params: &PerceptionParams| -> Vec<usize> {
-        let model = PerceptionModel::new(cell, db(), renderer(), params);
+        let model = PerceptionModel::new(cell, db(), params);
         cases
             .iter()
             .map(|&(seed, index)| {

@@ -57,7 +57,7 @@ fn params() -> &'static PerceptionParams {
 }
 
 fn model() -> PerceptionModel<'static> {
-    PerceptionModel::new(cell(), db(), renderer(), params())
+    PerceptionModel::new(cell(), db(), params())
 }
 
 fn camera_size() -> (u32, u32) {

@@ -49,9 +49,12 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
         },
     )
     .context("the light-table simulation")?;
-    let renderer = Renderer::new(&PinholeCamera::from_spec(&cell.file.camera));
+    // for the debug pictures' outlines only
+    let renderer = args
+        .debug_dir
+        .map(|_| Renderer::new(&PinholeCamera::from_spec(&cell.file.camera)));
     let params = PerceptionParams::default();
-    let model = PerceptionModel::new(cell, &bundle.content.reference, &renderer, &params);
+    let model = PerceptionModel::new(cell, &bundle.content.reference, &params);
     if let Some(d) = args.debug_dir {
         std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
     }
@@ -66,6 +69,7 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
     std::thread::scope(|s| {
         for t in 0..threads {
             let (sim, model, bar, results, failures) = (&sim, &model, &bar, &results, &failures);
+            let renderer = renderer.as_ref();
             s.spawn(move || {
                 for index in (t..args.images).step_by(threads) {
                     let (image, labels) = sim.image_with_labels(args.seed, index as u64);
@@ -93,18 +97,13 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
                     let took = t0.elapsed().as_secs_f64();
                     let score = score_image(&scene, &image.truth, &labels, &ScoreParams::default());
                     if let Some(d) = args.debug_dir
+                        && let Some(renderer) = renderer
                         && (index < args.debug_count || score.false_identifications > 0)
                     {
                         let view = scene.markers.as_ref().map_or(model.nominal, |m| m.view);
                         let poses: Vec<_> = model.db.poses.iter().map(|p| p.t_table_part).collect();
-                        let pic = perception_picture(
-                            &img,
-                            &scene,
-                            &view,
-                            model.renderer,
-                            model.mesh,
-                            &poses,
-                        );
+                        let pic =
+                            perception_picture(&img, &scene, &view, renderer, model.mesh, &poses);
                         let _ = pic.save(d.join(format!("debug_{index:04}.png")));
                     }
                     results

@@ -32,9 +32,8 @@ pub fn run(
             bundle_path.display()
         )
     })?;
-    let renderer = Renderer::new(&PinholeCamera::from_spec(&cell.file.camera));
     let params = PerceptionParams::default();
-    let model = PerceptionModel::new(cell, &bundle.content.reference, &renderer, &params);
+    let model = PerceptionModel::new(cell, &bundle.content.reference, &params);
     let started = Instant::now();
     let scene = perceive(&img, &model).with_context(|| format!("{}", image.display()))?;
     let took = started.elapsed().as_secs_f64();
@@ -45,6 +44,8 @@ pub fn run(
         print_summary(image, &scene, took);
     }
     if let Some(out) = debug {
+        // for the picture's outlines of the identified parts
+        let renderer = Renderer::new(&PinholeCamera::from_spec(&cell.file.camera));
         let view = scene.markers.as_ref().map_or(model.nominal, |m| m.view);
         let poses: Vec<_> = bundle
             .content

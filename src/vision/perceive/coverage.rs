@@ -47,75 +47,199 @@ pub(crate) fn coverage(
     mesh: &TriMesh,
     t_camera_part: &Isometry3<f64>,
 ) -> Option<Coverage> {
-    let f = SUPERSAMPLE as f64;
-    let mut cam = Vec::with_capacity(mesh.vertices.len());
-    let mut sub = Vec::with_capacity(mesh.vertices.len());
-    for v in &mesh.vertices {
-        let p = t_camera_part * v;
-        let px = camera.project(&p)?;
-        if !(px.x.is_finite() && px.y.is_finite()) {
-            return None;
-        }
-        cam.push(p);
-        // sub-pixel coordinates of the window: sub-pixel (U, V) has its centre at U + 0.5
-        sub.push(Point2::new(
-            (px.x - window.u0 as f64) * f,
-            (px.y - window.v0 as f64) * f,
-        ));
-    }
+    let projected = Projected::of(camera, mesh, t_camera_part)?;
     // one sub-pixel of margin on each side, for the shifted sums
     let (sw, sh) = (
         window.width * SUPERSAMPLE + 2,
         window.height * SUPERSAMPLE + 2,
     );
     let mut mask = vec![0u8; sw * sh];
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| i as usize);
-        if a.max(b).max(c) >= cam.len() {
-            continue;
-        }
-        let n = (cam[b] - cam[a]).cross(&(cam[c] - cam[a]));
-        // counter-clockwise seen from outside: facing the camera when the normal points at it
-        if n.dot(&cam[a].coords) >= 0.0 {
-            continue;
-        }
-        fill_triangle(&mut mask, sw, sh, [sub[a], sub[b], sub[c]]);
+    let filled = projected.fill(mesh, &mut mask, sw, [window.u0, window.v0], SUPERSAMPLE);
+    Some(block_sums(&mask, sw, window, filled))
+}
+
+/// The pixels of `camera`'s image whose centres `mesh` at `t_camera_part` covers, in the box
+/// of its projected vertices (cut to the image): `(u0, v0, width, height, set)`, `set`
+/// row-major. The same pixels as [`crate::vision::render::Renderer::render_silhouette`]
+/// but for centres within about 1e-3 px of an edge. `None` when a vertex is behind the
+/// camera or the part is not in the image.
+pub(crate) fn silhouette(
+    camera: &PinholeCamera,
+    mesh: &TriMesh,
+    t_camera_part: &Isometry3<f64>,
+) -> Option<(i64, i64, usize, usize, Vec<bool>)> {
+    let projected = Projected::of(camera, mesh, t_camera_part)?;
+    let (lo, hi) = projected.px.iter().fold(
+        ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+        |(lo, hi), p| {
+            (
+                [lo[0].min(p.x), lo[1].min(p.y)],
+                [hi[0].max(p.x), hi[1].max(p.y)],
+            )
+        },
+    );
+    let u0 = floor_i(lo[0]).max(0);
+    let v0 = floor_i(lo[1]).max(0);
+    let u1 = floor_i(hi[0]).min(i64::from(camera.width_px) - 1);
+    let v1 = floor_i(hi[1]).min(i64::from(camera.height_px) - 1);
+    if u1 < u0 || v1 < v0 {
+        return None;
     }
-    Some(block_sums(&mask, sw, window))
+    let (w, h) = ((u1 - u0 + 1) as usize, (v1 - v0 + 1) as usize);
+    let (sw, sh) = (w + 2, h + 2);
+    let mut mask = vec![0u8; sw * sh];
+    projected.fill(mesh, &mut mask, sw, [u0, v0], 1);
+    let set = (0..h)
+        .flat_map(|j| {
+            mask[(j + 1) * sw + 1..(j + 1) * sw + 1 + w]
+                .iter()
+                .map(|&m| m != 0)
+        })
+        .collect();
+    Some((u0, v0, w, h, set))
+}
+
+/// A mesh's vertices in the camera frame and in pixels.
+struct Projected {
+    cam: Vec<nalgebra::Point3<f64>>,
+    px: Vec<Point2<f64>>,
+}
+
+impl Projected {
+    fn of(
+        camera: &PinholeCamera,
+        mesh: &TriMesh,
+        t_camera_part: &Isometry3<f64>,
+    ) -> Option<Projected> {
+        let mut cam = Vec::with_capacity(mesh.vertices.len());
+        let mut px = Vec::with_capacity(mesh.vertices.len());
+        for v in &mesh.vertices {
+            let p = t_camera_part * v;
+            let q = camera.project(&p)?;
+            if !(q.x.is_finite() && q.y.is_finite()) {
+                return None;
+            }
+            cam.push(p);
+            px.push(q);
+        }
+        Some(Projected { cam, px })
+    }
+
+    /// Fills the front faces into `mask` (`sw` wide, one cell of margin around), whose cell
+    /// `(U, V)` is the sub-pixel `[U, U + 1) / f` from pixel `origin`; a box holding the cells
+    /// set, `[u_lo, u_hi, v_lo, v_hi]` (empty when `u_lo > u_hi`).
+    fn fill(
+        &self,
+        mesh: &TriMesh,
+        mask: &mut [u8],
+        sw: usize,
+        origin: [i64; 2],
+        f: usize,
+    ) -> [i64; 4] {
+        let sh = mask.len() / sw;
+        let scale = f as f64;
+        let sub: Vec<Point2<f64>> = self
+            .px
+            .iter()
+            .map(|p| {
+                // sub-pixel (U, V) has its centre at U + 0.5
+                Point2::new(
+                    (p.x - origin[0] as f64) * scale,
+                    (p.y - origin[1] as f64) * scale,
+                )
+            })
+            .collect();
+        let cam = &self.cam;
+        let mut filled = [i64::MAX, i64::MIN, i64::MAX, i64::MIN];
+        for t in &mesh.triangles {
+            let [a, b, c] = t.map(|i| i as usize);
+            if a.max(b).max(c) >= cam.len() {
+                continue;
+            }
+            let n = (cam[b] - cam[a]).cross(&(cam[c] - cam[a]));
+            // counter-clockwise seen from outside: facing the camera when the normal points
+            // at it
+            if n.dot(&cam[a].coords) >= 0.0 {
+                continue;
+            }
+            if let Some(b) = fill_triangle(mask, sw, sh, [sub[a], sub[b], sub[c]]) {
+                filled = [
+                    filled[0].min(b[0]),
+                    filled[1].max(b[1]),
+                    filled[2].min(b[2]),
+                    filled[3].max(b[3]),
+                ];
+            }
+        }
+        filled
+    }
 }
 
 /// Sets the sub-pixels of `mask` (`sw x sh`, sub-pixel `(U, V)` at index `(V + 1) * sw + U +
-/// 1`, one of margin around) whose centres lie in the triangle `p` (edges included).
-fn fill_triangle(mask: &mut [u8], sw: usize, sh: usize, p: [Point2<f64>; 3]) {
-    let y_lo = p.iter().map(|q| q.y).fold(f64::INFINITY, f64::min);
-    let y_hi = p.iter().map(|q| q.y).fold(f64::NEG_INFINITY, f64::max);
-    // rows V whose centre V + 0.5 lies in [y_lo, y_hi], within the mask (margin included)
-    let first = ((y_lo - 0.5).ceil() as i64).max(-1);
-    let last = ((y_hi - 0.5).floor() as i64).min(sh as i64 - 2);
-    for v in first..=last {
-        let yc = v as f64 + 0.5;
-        let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for k in 0..3 {
-            let (s, e) = (p[k], p[(k + 1) % 3]);
-            if (s.y <= yc && yc <= e.y) || (e.y <= yc && yc <= s.y) {
-                let x = if (e.y - s.y).abs() < 1e-12 {
-                    x_lo = x_lo.min(s.x.min(e.x));
-                    s.x.max(e.x)
-                } else {
-                    s.x + (yc - s.y) * (e.x - s.x) / (e.y - s.y)
-                };
-                x_lo = x_lo.min(x);
-                x_hi = x_hi.max(x);
-            }
+/// 1`, one of margin around) whose centres lie in the triangle `p` (edges included); a box
+/// holding the sub-pixels set, `[u_lo, u_hi, v_lo, v_hi]`, unless no row is crossed.
+fn fill_triangle(mask: &mut [u8], sw: usize, sh: usize, p: [Point2<f64>; 3]) -> Option<[i64; 4]> {
+    // scanlines between the lowest and highest vertex: the long edge on one side, the two
+    // short ones on the other
+    let mut v = p;
+    v.sort_by(|a, b| a.y.total_cmp(&b.y));
+    let [a, b, c] = v;
+    if !(a.y.is_finite() && c.y.is_finite()) {
+        return None;
+    }
+    // rows V whose centre V + 0.5 lies in [a.y, c.y], within the mask (margin included)
+    let first = ceil_i(a.y - 0.5).max(-1);
+    let last = floor_i(c.y - 0.5).min(sh as i64 - 2);
+    let slope = |s: Point2<f64>, e: Point2<f64>| {
+        if e.y - s.y > 1e-12 {
+            (e.x - s.x) / (e.y - s.y)
+        } else {
+            0.0
         }
-        let c0 = ((x_lo - 0.5).ceil() as i64).max(-1);
-        let c1 = ((x_hi - 0.5).floor() as i64).min(sw as i64 - 2);
+    };
+    let (long, upper, lower) = (slope(a, c), slope(a, b), slope(b, c));
+    if first > last {
+        return None;
+    }
+    for row_v in first..=last {
+        let yc = row_v as f64 + 0.5;
+        let x_long = a.x + (yc - a.y) * long;
+        let x_short = if yc < b.y {
+            a.x + (yc - a.y) * upper
+        } else {
+            b.x + (yc - b.y) * lower
+        };
+        let (x_lo, x_hi) = (x_long.min(x_short), x_long.max(x_short));
+        let c0 = ceil_i(x_lo - 0.5).max(-1);
+        let c1 = floor_i(x_hi - 0.5).min(sw as i64 - 2);
         if c0 > c1 {
             continue;
         }
-        let row = (v + 1) as usize * sw;
+        let row = (row_v + 1) as usize * sw;
         mask[row + (c0 + 1) as usize..=row + (c1 + 1) as usize].fill(1);
     }
+    // the rows' box and the vertices' columns: a box holding every cell set
+    let x_lo = a.x.min(b.x).min(c.x);
+    let x_hi = a.x.max(b.x).max(c.x);
+    Some([
+        ceil_i(x_lo - 0.5).max(-1),
+        floor_i(x_hi - 0.5).min(sw as i64 - 2),
+        first,
+        last,
+    ])
+}
+
+/// `x.floor()` as an integer, by truncation (a call to the C library otherwise, on the
+/// baseline x86-64 target); `x` well within `i64` (NaN gives 0, as `as` does).
+pub(crate) fn floor_i(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t - 1 } else { t }
+}
+
+/// `x.ceil()` as an integer, as [`floor_i`].
+pub(crate) fn ceil_i(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) < x { t + 1 } else { t }
 }
 
 /// The coverage of each window pixel from the sub-pixel mask, and its change when the mask
@@ -126,18 +250,27 @@ fn fill_triangle(mask: &mut [u8], sw: usize, sh: usize, p: [Point2<f64>; 3]) {
 /// f)`) gains column `f i - 1` and loses `f i + f - 1`; moved by -1 it gains `f i + f` and
 /// loses `f i`. The difference of the two over two sub-pixels of motion involves only the
 /// two columns on each side of the block's edges; likewise along `v`.
-fn block_sums(mask: &[u8], sw: usize, window: &PixelWindow) -> Coverage {
+fn block_sums(mask: &[u8], sw: usize, window: &PixelWindow, filled: [i64; 4]) -> Coverage {
     let f = SUPERSAMPLE;
     let (w, h) = (window.width, window.height);
     let sh = mask.len() / sw;
+    let n = w * h;
+    let (mut value, mut d_du, mut d_dv) = (vec![0f32; n], vec![0f32; n], vec![0f32; n]);
+    if filled[0] > filled[1] || w == 0 || h == 0 {
+        return Coverage { value, d_du, d_dv };
+    }
+    // the pixels whose block or its neighbouring sub-pixels hold a filled one
+    let px = |sub: i64, len: usize| (sub.div_euclid(f as i64)).clamp(0, len as i64 - 1) as usize;
+    let (i0, i1) = (px(filled[0] - 1, w), px(filled[1] + 1, w));
+    let (j0, j1) = (px(filled[2] - 1, h), px(filled[3] + 1, h));
     // per sub-pixel row: the sum over each pixel's block of columns, and the two columns
     // on either side of each block's left and right edges
     let mut inner = vec![0u16; sh * w];
     let mut left = vec![0u16; sh * w];
     let mut right = vec![0u16; sh * w];
-    for sv in 0..sh {
+    for sv in j0 * f..(j1 * f + f + 2).min(sh) {
         let row = &mask[sv * sw..(sv + 1) * sw];
-        for i in 0..w {
+        for i in i0..=i1 {
             // sub-pixel U sits at index U + 1
             let b = &row[i * f..i * f + f + 2];
             inner[sv * w + i] = b[1..=f].iter().map(|&x| u16::from(x)).sum();
@@ -145,14 +278,12 @@ fn block_sums(mask: &[u8], sw: usize, window: &PixelWindow) -> Coverage {
             right[sv * w + i] = u16::from(b[f]) + u16::from(b[f + 1]);
         }
     }
-    let n = w * h;
-    let (mut value, mut d_du, mut d_dv) = (vec![0f32; n], vec![0f32; n], vec![0f32; n]);
     let unit = 1.0 / (f * f) as f32;
     let per_px = f as f32 / 2.0;
-    for j in 0..h {
+    for j in j0..=j1 {
         // sub-pixel rows of the block: indices j f + 1 ..= j f + f
         let rows = j * f + 1..j * f + f + 1;
-        for i in 0..w {
+        for i in i0..=i1 {
             let at = |a: &[u16], sv: usize| f32::from(a[sv * w + i]);
             let s: f32 = rows.clone().map(|sv| at(&inner, sv)).sum();
             let l: f32 = rows.clone().map(|sv| at(&left, sv)).sum();

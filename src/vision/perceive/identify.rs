@@ -21,6 +21,7 @@
 //!    stable pose's outline to within a fifth of a pixel) and the part is "not settled".
 //!    Otherwise it is reported at the fitted place.
 
+use super::coverage::floor_i;
 use super::local_mask::{LocalMask, Moments};
 use super::objects::InnerArea;
 use super::photometric::{Alignment, PhotometricFit};
@@ -431,7 +432,7 @@ fn to_reference_image(
     }
     let sil = Silhouette::from_window(u0 as u32, v0 as u32, w as u32, hgt as u32, |i, j| {
         let p = map.apply([u0 + f64::from(i) + 0.5, v0 + f64::from(j) + 0.5]);
-        mask.get(p[0].floor() as i64, p[1].floor() as i64)
+        mask.get(floor_i(p[0]), floor_i(p[1]))
     });
     (sil.area_px > 0).then_some(sil)
 }
@@ -553,7 +554,7 @@ fn aligned_deviation(
         for i in 0..e_mask.width {
             let (u, v) = (e_mask.u0 + i as i64, e_mask.v0 + j as i64);
             let p = map.apply([u as f64 + 0.5, v as f64 + 0.5]);
-            let (pu, pv) = (p[0].floor() as i64, p[1].floor() as i64);
+            let (pu, pv) = (floor_i(p[0]), floor_i(p[1]));
             if views.seen.is_some_and(|a| !a.contains(pu, pv)) {
                 continue;
             }

@@ -40,7 +40,6 @@ use crate::geometry::TriMesh;
 use crate::vision::TableView;
 use crate::vision::markers::{MarkerLayout, find_markers};
 use crate::vision::reference::ReferenceDb;
-use crate::vision::render::Renderer;
 use crate::vision::segment::{Mono8Image, Segmentation, segment};
 use identify::Views;
 use local_mask::LocalMask;
@@ -160,8 +159,6 @@ pub struct PerceptionModel<'a> {
     /// markers (the pose itself comes from them).
     pub nominal: TableView,
     pub db: &'a ReferenceDb,
-    /// A renderer of the cell's camera (its intrinsics: the pose comes from the markers).
-    pub renderer: &'a Renderer,
     pub mesh: &'a TriMesh,
     pub params: &'a PerceptionParams,
     /// The light table's inner size, metres.
@@ -170,18 +167,16 @@ pub struct PerceptionModel<'a> {
 }
 
 impl<'a> PerceptionModel<'a> {
-    /// The model of `cell` with its bundle's database `db` and a renderer of its camera.
+    /// The model of `cell` with its bundle's database `db`.
     pub fn new(
         cell: &'a Cell,
         db: &'a ReferenceDb,
-        renderer: &'a Renderer,
         params: &'a PerceptionParams,
     ) -> PerceptionModel<'a> {
         PerceptionModel {
             markers: MarkerLayout::of_cell(cell),
             nominal: TableView::nominal(cell),
             db,
-            renderer,
             mesh: &cell.part.mesh,
             params,
             inner_size_m: cell.file.light_table.inner_size_mm.map(|v| v * 1e-3),
@@ -368,7 +363,6 @@ pub fn perceive_objects(
         seg.height,
     );
     let check = render_check::RenderCheck {
-        renderer: model.renderer,
         mesh: model.mesh,
         view: *view,
         area: &area,

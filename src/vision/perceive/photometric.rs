@@ -26,7 +26,7 @@ use std::cell::Cell;
 
 use nalgebra::{Isometry3, SMatrix, SVector};
 
-use super::coverage::{self, PixelWindow};
+use super::coverage::{self, PixelWindow, floor_i};
 use super::local_mask::LocalMask;
 use super::objects::InnerArea;
 use super::placement::Placement;
@@ -68,6 +68,9 @@ const STEP_RAD: f64 = 0.004;
 const MAX_ITERATIONS: usize = 6;
 const CONVERGED_M: f64 = 5e-6;
 const CONVERGED_RAD: f64 = 1e-3;
+/// An elongated part's fit stops after an accepted step below these (metres, radians).
+const CHECK_STEP_M: f64 = 2.5e-5;
+const CHECK_STEP_RAD: f64 = 0.002;
 /// Largest step per iteration (metres, radians): the finite differences are linear only
 /// over about a pixel.
 const MAX_STEP_M: f64 = 1.5e-4;
@@ -307,7 +310,7 @@ impl ImageTurn {
 /// The bilinear interpolation of `c` (`width x height`, sample `(i, j)` at `(i, j)`) at
 /// `(x, y)`; zero outside.
 fn bilinear(c: &[f32], width: usize, height: usize, x: f64, y: f64) -> f32 {
-    let (x0, y0) = (x.floor(), y.floor());
+    let (x0, y0) = (floor_i(x) as f64, floor_i(y) as f64);
     let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
     let at = |i: f64, j: f64| -> f32 {
         if i < 0.0 || j < 0.0 || i >= width as f64 || j >= height as f64 {
@@ -432,6 +435,12 @@ impl PhotometricFit<'_> {
                 theta = next;
                 (cov_now, err_now) = (with_derivatives(win, &sharp, c), e);
                 lambda = (lambda * 0.3).max(1e-6);
+                // an elongated part's fit from its outline's place needs one step; a step
+                // this small leaves the residual at its minimum for the check
+                if !win.compact && is_within_check(&step) {
+                    converged = true;
+                    break;
+                }
                 normal = self.normal_equations(win, t_table_part, &theta, &cov_now)?;
             } else {
                 lambda *= 10.0;
@@ -694,6 +703,12 @@ fn clamp_step(mut step: Params) -> Params {
     step[1] = step[1].clamp(-MAX_STEP_M, MAX_STEP_M);
     step[2] = step[2].clamp(-MAX_STEP_RAD, MAX_STEP_RAD);
     step
+}
+
+/// Whether an accepted step was small enough (a tenth of a pixel, a tenth of a degree) for
+/// the residual after it to be the minimum's, as far as the shape check can tell.
+fn is_within_check(step: &Params) -> bool {
+    step[0].abs() < CHECK_STEP_M && step[1].abs() < CHECK_STEP_M && step[2].abs() < CHECK_STEP_RAD
 }
 
 fn is_small(step: &Params) -> bool {

@@ -12,13 +12,13 @@ use std::cell::Cell;
 
 use nalgebra::Isometry3;
 
+use super::coverage;
 use super::local_mask::{LocalMask, Moments};
 use super::objects::InnerArea;
 use super::placement::Placement;
 use super::plane_moments::{PlaneMoments, axis_difference_rad};
 use crate::geometry::TriMesh;
 use crate::vision::TableView;
-use crate::vision::render::Renderer;
 use crate::vision::segment::Mono8Image;
 
 /// Moment-matching iterations at most (each one render).
@@ -32,7 +32,6 @@ type ClippedRender = (LocalMask, usize);
 /// Renders the part as the actual camera sees it, inside the table's inner area (the
 /// observed blobs are cut to it, so a part by a wall is compared on what of it is seen).
 pub(crate) struct RenderCheck<'a> {
-    pub renderer: &'a Renderer,
     pub mesh: &'a TriMesh,
     pub view: TableView,
     pub area: &'a InnerArea,
@@ -85,13 +84,14 @@ impl RenderCheck<'_> {
     /// how many of its pixels lie outside.
     pub fn render(&self, t_table_part: &Isometry3<f64>, p: &Placement) -> Option<ClippedRender> {
         let t_camera_part = self.view.t_table_camera.inverse() * p.t_table_place() * t_table_part;
-        let m = self.renderer.render_silhouette(self.mesh, &t_camera_part)?;
+        let (u0, v0, width, height, set) =
+            coverage::silhouette(&self.view.camera, self.mesh, &t_camera_part)?;
         let whole = LocalMask {
-            u0: i64::from(m.u0),
-            v0: i64::from(m.v0),
-            width: m.width as usize,
-            height: m.height as usize,
-            set: m.hit,
+            u0,
+            v0,
+            width,
+            height,
+            set,
         };
         Some(whole.clipped(self.area))
     }
