@@ -19,8 +19,8 @@
 //!
 //! The coverage is that of the actual camera (as the markers fixed it) over a window around
 //! the blob, filled at sub-pixels ([`super::coverage`]), which also gives its derivatives
-//! with respect to moving the part's image: for an elongated silhouette the Jacobian's
-//! position columns come with each render, and only the yaw's takes a second one.
+//! with respect to moving the part's image: for an elongated silhouette the whole Jacobian
+//! comes with each render (the yaw's column from the image's motion under the turn).
 
 use std::cell::Cell;
 
@@ -63,7 +63,8 @@ const SATURATED: f64 = 255.0;
 /// yaw (radians), each a fraction of a pixel at the far end of a part.
 const STEP_M: f64 = 3e-5;
 const STEP_RAD: f64 = 0.004;
-/// Levenberg-Marquardt iterations at most (each two renders), and the step below which the
+/// Levenberg-Marquardt iterations at most (each one render, four for a compact silhouette),
+/// and the step below which the
 /// fit has converged (metres, radians).
 const MAX_ITERATIONS: usize = 6;
 const CONVERGED_M: f64 = 5e-6;
@@ -188,6 +189,12 @@ struct Window {
     /// How the part's image moves per metre of the part along the table's x and y:
     /// `[[du/dx, du/dy], [dv/dx, dv/dy]]`, pixels per metre.
     px_per_m: [[f64; 2]; 2],
+    /// How a pixel moves per radian of the part's yaw, per pixel of its offset from the
+    /// image of the part's origin, `origin_px` (the image of `origin_m` on the table, at the
+    /// outline's height).
+    turn_px: [[f64; 2]; 2],
+    origin_px: [f64; 2],
+    origin_m: [f64; 2],
     /// The lens blur of the model, pixels.
     blur_sigma_px: f64,
     /// A compact silhouette's fit: its yaw rests on a feature a pixel or two wide, where
@@ -567,6 +574,18 @@ impl PhotometricFit<'_> {
             [(ax[0] - c[0]) * 1e4, (ay[0] - c[0]) * 1e4],
             [(ax[1] - c[1]) * 1e4, (ay[1] - c[1]) * 1e4],
         ];
+        // the image's motion per radian of yaw about the part's origin, per pixel of offset
+        // from the origin's image: J R90 J^-1 (J the motion per metre)
+        let [[a, b], [cc, d]] = px_per_m;
+        let det = a * d - b * cc;
+        if det.abs() < 1e-9 {
+            return None;
+        }
+        // J R90 = [[b, -a], [d, -cc]]; J^-1 = [[d, -b], [-cc, a]] / det
+        let turn_px = [
+            [(b * d + a * cc) / det, (-b * b - a * a) / det],
+            [(d * d + cc * cc) / det, (-d * b - cc * a) / det],
+        ];
         Some(Window {
             u0,
             v0,
@@ -574,6 +593,9 @@ impl PhotometricFit<'_> {
             height,
             pixels,
             px_per_m,
+            turn_px,
+            origin_px: c,
+            origin_m: centre_m,
             blur_sigma_px: BLUR_SIGMA_PX,
             compact,
         })
@@ -600,9 +622,26 @@ impl PhotometricFit<'_> {
         theta: &Params,
         c0: &Modelled,
     ) -> Option<(SMatrix<f64, 5, 5>, Params)> {
-        let mut q = placement_of(theta);
-        q.yaw_rad += STEP_RAD;
-        let turned = blur_value(win, &self.sharp_coverage(win, t_table_part, &q)?.value);
+        // a compact silhouette's yaw column by a render; an elongated one's from the image's
+        // motion under the turn (each pixel moves with the table point under it)
+        let turned = match win.compact {
+            false => None,
+            true => {
+                let mut q = placement_of(theta);
+                q.yaw_rad += STEP_RAD;
+                Some(blur_value(
+                    win,
+                    &self.sharp_coverage(win, t_table_part, &q)?.value,
+                ))
+            }
+        };
+        let [[ux, uy], [vx, vy]] = win.px_per_m;
+        let (dx_m, dy_m) = (theta[0] - win.origin_m[0], theta[1] - win.origin_m[1]);
+        let origin_px = [
+            win.origin_px[0] + ux * dx_m + uy * dy_m - win.u0 as f64,
+            win.origin_px[1] + vx * dx_m + vy * dy_m - win.v0 as f64,
+        ];
+        let m = win.turn_px;
         // the position's columns by renders too, when asked
         let moved = match win.compact {
             false => None,
@@ -621,7 +660,6 @@ impl PhotometricFit<'_> {
             }
         };
         let (b, k) = (theta[3], theta[4]);
-        let [[ux, uy], [vx, vy]] = win.px_per_m;
         let mut jtj = SMatrix::<f64, 5, 5>::zeros();
         let mut jtr = Params::zeros();
         for &(idx, grey) in &win.pixels {
@@ -640,7 +678,21 @@ impl PhotometricFit<'_> {
                 ),
                 None => (k * (du * ux + dv * vx), k * (du * uy + dv * vy)),
             };
-            let j = Params::new(jx, jy, k * (f64::from(turned[idx]) - c) / STEP_RAD, -1.0, c);
+            let jyaw = match &turned {
+                Some(t) => k * (f64::from(t[idx]) - c) / STEP_RAD,
+                None => {
+                    let d = [
+                        (idx % win.width) as f64 + 0.5 - origin_px[0],
+                        (idx / win.width) as f64 + 0.5 - origin_px[1],
+                    ];
+                    let (mu, mv) = (
+                        m[0][0] * d[0] + m[0][1] * d[1],
+                        m[1][0] * d[0] + m[1][1] * d[1],
+                    );
+                    k * (du * mu + dv * mv)
+                }
+            };
+            let j = Params::new(jx, jy, jyaw, -1.0, c);
             jtj += j * j.transpose();
             jtr += j * r;
         }
