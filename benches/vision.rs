@@ -25,7 +25,7 @@ use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use pickcell::vision::TableView;
 use pickcell::vision::markers::{MarkerLayout, find_markers};
 use pickcell::vision::segment::{Mono8Image, Threshold, label_dark, segment};
@@ -205,7 +205,9 @@ fn bench_perceive(c: &mut Criterion) {
     let params = PerceptionParams::default();
     let model = PerceptionModel::new(&cell, &db, &params);
     let sim = LightTableSim::new(&cell, SimParams::default()).expect("simulator");
-    let images: Vec<Mono8Image> = (0..4)
+    // eight images: the cycle over the first four is the mean the README quotes; each on
+    // its own gives the per-image times whose median the issue budgets
+    let images: Vec<Mono8Image> = (0..8)
         .map(|i| {
             let s = sim.image(1, i);
             Mono8Image::new(s.width_px, s.height_px, s.pixels).expect("image size")
@@ -218,10 +220,16 @@ fn bench_perceive(c: &mut Criterion) {
     let mut k = 0;
     group.bench_function("perceive", |b| {
         b.iter(|| {
-            k = (k + 1) % images.len();
+            k = (k + 1) % 4;
             black_box(perceive(black_box(&images[k]), &model).expect("perceive"))
         })
     });
+    group.measurement_time(Duration::from_secs(3));
+    for (i, img) in images.iter().enumerate() {
+        group.bench_with_input(BenchmarkId::new("image", i), img, |b, img| {
+            b.iter(|| black_box(perceive(black_box(img), &model).expect("perceive")))
+        });
+    }
     group.finish();
 }
 
