@@ -83,5 +83,6 @@ fn main() {
             100.0 * total.settled_identified as f64 / total.settled.max(1) as f64,
             total.yaw_deg.p99,
         );
+        println!("    outcomes: {:?}", total.by_outcome);
     }
 }
