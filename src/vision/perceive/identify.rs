@@ -199,6 +199,8 @@ pub(crate) fn identify(
         view: &views.actual,
         height_m: db.poses[pose].features.outline_height_m,
     };
+    // each rendered pose's render at its score's place, for the grey-level fits
+    let mut renders: Vec<Option<LocalMask>> = vec![None; db.poses.len()];
     for s in scores.iter_mut() {
         if s.entry_deviation > best_entry + params.render_margin {
             continue;
@@ -219,6 +221,7 @@ pub(crate) fn identify(
             continue;
         };
         outline_of(s.pose).apply(s, &r);
+        renders[s.pose] = Some(r.mask);
     }
     // a compact silhouette: the yaw of its best pose from the grey levels, if they fix it
     // well (one fit per blob: each costs some twenty renders)
@@ -234,13 +237,14 @@ pub(crate) fn identify(
         let fit = photometric_fit(check, cut);
         let pivot = PlaneMoments::of(&m, &views.actual, h).map(|p| p.centre_m);
         if let Some(pivot) = pivot
-            && let Some(render) = check.render(t, &s.placement)
-            && let Some(a) = fit.align(t, s.placement, mask, &render.0, pivot, h)
+            && let Some(render) = &renders[s.pose]
+            && let Some(a) = fit.align(t, s.placement, mask, render, pivot, h)
             && well_defined(&a, params)
             && let Some(r2) = check.measure(t, a.placement, mask, &m, h)
         {
             outline_of(s.pose).apply(s, &r2);
             s.photometric_yaw_sigma_rad = s.accepted.then_some(a.yaw_sigma_rad);
+            renders[s.pose] = Some(r2.mask);
         }
     }
     // a compact silhouette does not fix its yaw: never report a part so unless the grey
@@ -268,9 +272,9 @@ pub(crate) fn identify(
             let t = &db.poses[pose].t_table_part;
             let h = db.poses[pose].features.outline_height_m;
             let fit = photometric_fit(check, cut);
-            match check
-                .render(t, &placement)
-                .and_then(|render| fit.refit(t, placement, mask, &render.0, h, !yaw_fixed(pose)))
+            match renders[pose]
+                .as_ref()
+                .and_then(|render| fit.refit(t, placement, mask, render, h, !yaw_fixed(pose)))
             {
                 Some(a) if grey_levels_agree(&a, params) => BlobVerdict::Identified {
                     pose,

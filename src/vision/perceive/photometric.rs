@@ -102,8 +102,6 @@ pub(crate) struct Alignment {
     pub position_sigma_m: f64,
     /// Root-mean-square residual over the contrast: the mismatch in units of coverage.
     pub rms_coverage: f64,
-    /// Fitted contrast (backlight less the part's grey level), grey levels.
-    pub contrast: f64,
     /// Whether the last step was below the convergence limits.
     pub converged: bool,
     /// The SSD of the best other yaw (another basin) over the fit's: how far from
@@ -115,8 +113,6 @@ pub(crate) struct Alignment {
     /// Root-mean-square residual over the fitted pixels the part does not reach (coverage
     /// below 1 %), in units of coverage: the sensor noise (and the backlight's unevenness).
     pub noise_rms: f64,
-    /// The lens blur the fit measured, pixels.
-    pub blur_sigma_px: f64,
 }
 
 /// The root-mean-square grey residual of the worst `PATCH_PX x PATCH_PX` square of window
@@ -124,7 +120,7 @@ pub(crate) struct Alignment {
 /// skipped), and that of the fitted pixels the part does not reach.
 fn residual_spread(win: &Window, theta: &Params, c: &[f32]) -> (f64, f64) {
     let (b, k) = (theta[3], theta[4]);
-    let (w, h) = (win.width, win.height);
+    let (w, h) = (win.frame.width, win.frame.height);
     // squared residuals and counts, zero where not fitted
     let mut r2 = vec![0.0f64; w * h];
     let mut fitted = vec![0u32; w * h];
@@ -180,10 +176,8 @@ fn residual_spread(win: &Window, theta: &Params, c: &[f32]) -> (f64, f64) {
 
 /// A window of image pixels and the ones fitted in it.
 struct Window {
-    u0: i64,
-    v0: i64,
-    width: usize,
-    height: usize,
+    /// The window's pixels in the image.
+    frame: PixelWindow,
     /// Window indices of the fitted pixels and their grey levels.
     pixels: Vec<(usize, f64)>,
     /// How the part's image moves per metre of the part along the table's x and y:
@@ -203,17 +197,6 @@ struct Window {
     compact: bool,
 }
 
-impl Window {
-    fn pixels(&self) -> PixelWindow {
-        PixelWindow {
-            u0: self.u0,
-            v0: self.v0,
-            width: self.width,
-            height: self.height,
-        }
-    }
-}
-
 /// The modelled coverage of the window's pixels, blurred as the lens does, and its
 /// derivatives with respect to moving the part's image by a pixel along `u` and `v`.
 struct Modelled {
@@ -224,8 +207,8 @@ struct Modelled {
 
 /// The result of [`PhotometricFit::yaw_scan`].
 struct YawScan {
-    /// The best place, its coverage, backlight and contrast.
-    best: (Placement, Vec<f32>, f64, f64),
+    /// The best place.
+    best: Placement,
     /// The SSD of the rendered second minimum (infinite when there is none).
     second_ssd: f64,
 }
@@ -277,7 +260,7 @@ impl ImageTurn {
         // x to y is a positive yaw: the image's cross product of the two gives its sense
         let cross = (a[0] - c[0]) * (b[1] - c[1]) - (a[1] - c[1]) * (b[0] - c[0]);
         Some(ImageTurn {
-            centre: [c[0] - win.u0 as f64, c[1] - win.v0 as f64],
+            centre: [c[0] - win.frame.u0 as f64, c[1] - win.frame.v0 as f64],
             sign: cross.signum(),
         })
     }
@@ -289,14 +272,20 @@ impl ImageTurn {
         let (mut n, mut sc, mut scc, mut sg, mut sgg, mut sgc) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0);
         for &(idx, grey) in &win.pixels {
             let (i, j) = (
-                (idx % win.width) as f64 + 0.5,
-                (idx / win.width) as f64 + 0.5,
+                (idx % win.frame.width) as f64 + 0.5,
+                (idx / win.frame.width) as f64 + 0.5,
             );
             let (du, dv) = (i - self.centre[0], j - self.centre[1]);
             // where the turned pixel came from: the inverse turn
             let u = self.centre[0] + co * du + s * dv;
             let v = self.centre[1] - s * du + co * dv;
-            let x = f64::from(bilinear(c, win.width, win.height, u - 0.5, v - 0.5));
+            let x = f64::from(bilinear(
+                c,
+                win.frame.width,
+                win.frame.height,
+                u - 0.5,
+                v - 0.5,
+            ));
             n += 1.0;
             sc += x;
             scc += x * x;
@@ -360,7 +349,7 @@ impl PhotometricFit<'_> {
     ) -> Option<Alignment> {
         let mut win = self.window(obs_mask, start_render, pivot_m, height_m, true)?;
         let scan = self.yaw_scan(&win, t_table_part, &start, pivot_m, height_m)?;
-        let (best, _, _, _) = scan.best;
+        let best = scan.best;
         let sharp = self.sharp_coverage(&win, t_table_part, &best)?;
         win.blur_sigma_px = self.lens_blur(&win, &sharp.value);
         let c0 = blur_all(&win, &sharp);
@@ -462,12 +451,10 @@ impl PhotometricFit<'_> {
         Some(Alignment {
             worst_patch_rms: worst_patch / k.abs().max(1e-9),
             noise_rms: noise / k.abs().max(1e-9),
-            blur_sigma_px: win.blur_sigma_px,
             placement: placement_of(&theta),
             yaw_sigma_rad: (sigma2 * cov[(2, 2)]).max(0.0).sqrt(),
             position_sigma_m: (sigma2 * cov[(0, 0)].max(cov[(1, 1)])).max(0.0).sqrt(),
             rms_coverage: (err_now / n.max(1.0)).sqrt() / k.abs().max(1e-9),
-            contrast: k,
             converged,
             second_ratio: second_ssd / err_now.max(1e-9),
         })
@@ -497,12 +484,12 @@ impl PhotometricFit<'_> {
             })
             .collect();
         let minima = separate_minima(&profile);
-        let exact = |d: f64| -> Option<(f64, Placement, Vec<f32>, f64, f64)> {
+        let exact = |d: f64| -> Option<(f64, Placement)> {
             let p = turned_about(start, pivot_m, d);
             let c = blur_value(win, &self.sharp_coverage(win, t_table_part, &p)?.value);
             let (b, k) = linear_fit(win, &c)?;
             let e = ssd(win, &Params::new(p.x_m, p.y_m, p.yaw_rad, b, k), &c);
-            Some((e, p, c, b, k))
+            Some((e, p))
         };
         let first = exact(minima.0)?;
         let second = minima.1.and_then(exact);
@@ -511,7 +498,7 @@ impl PhotometricFit<'_> {
             s => (first, s.map(|s| s.0)),
         };
         Some(YawScan {
-            best: (best.1, best.2, best.3, best.4),
+            best: best.1,
             second_ssd: other.unwrap_or(f64::INFINITY),
         })
     }
@@ -587,10 +574,12 @@ impl PhotometricFit<'_> {
             [(d * d + cc * cc) / det, (-d * b - cc * a) / det],
         ];
         Some(Window {
-            u0,
-            v0,
-            width,
-            height,
+            frame: PixelWindow {
+                u0,
+                v0,
+                width,
+                height,
+            },
             pixels,
             px_per_m,
             turn_px,
@@ -609,7 +598,7 @@ impl PhotometricFit<'_> {
         p: &Placement,
     ) -> Option<coverage::Coverage> {
         let t_camera_part = self.view.t_table_camera.inverse() * p.t_table_place() * t_table_part;
-        coverage::coverage(&self.view.camera, &win.pixels(), self.mesh, &t_camera_part)
+        coverage::coverage(&self.view.camera, &win.frame, self.mesh, &t_camera_part)
     }
 
     /// `J^T J` and `J^T r` of the residuals at `theta` (whose coverage is `c0`): the
@@ -638,8 +627,8 @@ impl PhotometricFit<'_> {
         let [[ux, uy], [vx, vy]] = win.px_per_m;
         let (dx_m, dy_m) = (theta[0] - win.origin_m[0], theta[1] - win.origin_m[1]);
         let origin_px = [
-            win.origin_px[0] + ux * dx_m + uy * dy_m - win.u0 as f64,
-            win.origin_px[1] + vx * dx_m + vy * dy_m - win.v0 as f64,
+            win.origin_px[0] + ux * dx_m + uy * dy_m - win.frame.u0 as f64,
+            win.origin_px[1] + vx * dx_m + vy * dy_m - win.frame.v0 as f64,
         ];
         let m = win.turn_px;
         // the position's columns by renders too, when asked
@@ -682,8 +671,8 @@ impl PhotometricFit<'_> {
                 Some(t) => k * (f64::from(t[idx]) - c) / STEP_RAD,
                 None => {
                     let d = [
-                        (idx % win.width) as f64 + 0.5 - origin_px[0],
-                        (idx / win.width) as f64 + 0.5 - origin_px[1],
+                        (idx % win.frame.width) as f64 + 0.5 - origin_px[0],
+                        (idx / win.frame.width) as f64 + 0.5 - origin_px[1],
                     ];
                     let (mu, mv) = (
                         m[0][0] * d[0] + m[0][1] * d[1],
@@ -806,7 +795,7 @@ fn blur_all(win: &Window, sharp: &coverage::Coverage) -> Modelled {
 
 /// The coverage `sharp.value` blurred by the window's lens blur.
 fn blur_value(win: &Window, sharp: &[f32]) -> Vec<f32> {
-    blurred(sharp, win.width, win.height, win.blur_sigma_px)
+    blurred(sharp, win.frame.width, win.frame.height, win.blur_sigma_px)
 }
 
 /// The blurred coverage `c` of `sharp` with its derivatives blurred alike.
@@ -823,7 +812,7 @@ fn with_derivatives(win: &Window, sharp: &coverage::Coverage, c: Vec<f32>) -> Mo
 /// over `BLUR_RANGE_PX` (the residual is unimodal in the blur: one edge profile widening).
 fn fit_blur(win: &Window, sharp: &[f32]) -> f64 {
     let cost = |sigma: f64| -> f64 {
-        let c = blurred(sharp, win.width, win.height, sigma);
+        let c = blurred(sharp, win.frame.width, win.frame.height, sigma);
         linear_fit(win, &c).map_or(f64::INFINITY, |(b, k)| {
             ssd(win, &Params::new(0.0, 0.0, 0.0, b, k), &c)
         })
