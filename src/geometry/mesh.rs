@@ -7,6 +7,9 @@ use nalgebra::{Isometry3, Point3};
 
 use super::GeometryError;
 
+/// "No triangle" in [`TriMesh::edge_neighbours`].
+pub const NO_NEIGHBOUR: u32 = u32::MAX;
+
 /// An indexed triangle mesh in metres.
 ///
 /// Triangles are counter-clockwise seen from outside (right-hand rule gives the outward
@@ -227,6 +230,46 @@ impl TriMesh {
     /// ```
     pub fn is_closed(&self) -> bool {
         !self.triangles.is_empty() && self.edge_defects().is_none()
+    }
+
+    /// For each triangle and each of its edges (edge `k` runs from corner `k` to corner `k +
+    /// 1`), the triangle that holds the same edge reversed: its neighbour across that edge
+    /// on a consistently oriented surface. [`NO_NEIGHBOUR`] where no triangle or more than
+    /// one holds the reversed edge (an open or non-manifold edge), or an index is out of
+    /// range. Vertices are taken by index, as the loader welded them.
+    ///
+    /// ```
+    /// use pickcell::geometry::{parse_mesh, MeshFormat, NO_NEIGHBOUR};
+    /// let two = b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+    /// let m = parse_mesh(two, MeshFormat::Obj, "two.obj", 1.0).unwrap();
+    /// // triangle 0's edge 2 (corner 3 to corner 1) is triangle 1's edge 0, reversed
+    /// assert_eq!(m.edge_neighbours(), vec![[NO_NEIGHBOUR, NO_NEIGHBOUR, 1], [0, NO_NEIGHBOUR, NO_NEIGHBOUR]]);
+    /// ```
+    pub fn edge_neighbours(&self) -> Vec<[u32; 3]> {
+        let n = self.vertices.len() as u32;
+        // directed edge -> the triangle holding it, or NO_NEIGHBOUR once held twice
+        let mut holder: HashMap<(u32, u32), u32> = HashMap::with_capacity(self.triangles.len() * 3);
+        for (t, tri) in self.triangles.iter().enumerate() {
+            for k in 0..3 {
+                let e = (tri[k], tri[(k + 1) % 3]);
+                holder
+                    .entry(e)
+                    .and_modify(|h| *h = NO_NEIGHBOUR)
+                    .or_insert(t as u32);
+            }
+        }
+        self.triangles
+            .iter()
+            .map(|tri| {
+                std::array::from_fn(|k| {
+                    let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                    if a >= n || b >= n {
+                        return NO_NEIGHBOUR;
+                    }
+                    holder.get(&(b, a)).copied().unwrap_or(NO_NEIGHBOUR)
+                })
+            })
+            .collect()
     }
 
     /// `None` if closed, else (boundary edges, bad edges, one offending edge).

@@ -37,6 +37,8 @@ mod weld;
 pub use error::GeometryError;
 pub use hull::{ConvexHull, HULL_TOLERANCE_REL, convex_hull};
 pub use mass::{MassProperties, mass_properties};
-pub use mesh::{LoadReport, MeshFormat, TriMesh, load_mesh, parse_mesh, parse_mesh_with_report};
+pub use mesh::{
+    LoadReport, MeshFormat, NO_NEIGHBOUR, TriMesh, load_mesh, parse_mesh, parse_mesh_with_report,
+};
 pub use stable::{StablePose, StablePoseParams, stable_poses};
 pub use weld::WELD_TOLERANCE_REL;

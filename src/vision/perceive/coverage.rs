@@ -6,8 +6,9 @@
 //! ([`crate::vision::render`]); the edges between projected vertices are taken straight (over
 //! a triangle a few pixels long the distortion bends an edge by far less than 1e-3 px), and
 //! the triangles facing away from the camera are skipped (a closed mesh's front faces cover
-//! its silhouette). Filling triangles costs about their area in sub-pixels, a fraction of
-//! casting a ray through every sub-pixel of their boxes, and needs no table of rays.
+//! its silhouette). The front faces' union is filled by scanlines from the edges that are
+//! not shared by two of them (the outline and the folds), by the winding of those edges: a
+//! few crossings per row, however many triangles the part has, and no table of rays.
 //!
 //! The same sub-pixel mask, summed one sub-pixel to either side, gives the coverage of the
 //! part moved by a quarter of a pixel along `u` or `v`: the derivatives of the coverage with
@@ -15,7 +16,7 @@
 
 use nalgebra::{Isometry3, Point2};
 
-use crate::geometry::TriMesh;
+use crate::geometry::{NO_NEIGHBOUR, TriMesh};
 use crate::vision::PinholeCamera;
 
 /// Sub-pixels per pixel and axis.
@@ -44,17 +45,17 @@ pub(crate) struct Coverage {
 pub(crate) fn coverage(
     camera: &PinholeCamera,
     window: &PixelWindow,
-    mesh: &TriMesh,
+    part: PartMesh,
     t_camera_part: &Isometry3<f64>,
 ) -> Option<Coverage> {
-    let projected = Projected::of(camera, mesh, t_camera_part)?;
+    let projected = Projected::of(camera, part.mesh, t_camera_part)?;
     // one sub-pixel of margin on each side, for the shifted sums
     let (sw, sh) = (
         window.width * SUPERSAMPLE + 2,
         window.height * SUPERSAMPLE + 2,
     );
     let mut mask = vec![0u8; sw * sh];
-    let filled = projected.fill(mesh, &mut mask, sw, [window.u0, window.v0], SUPERSAMPLE);
+    let filled = projected.fill(part, &mut mask, sw, [window.u0, window.v0], SUPERSAMPLE);
     Some(block_sums(&mask, sw, window, filled))
 }
 
@@ -65,10 +66,10 @@ pub(crate) fn coverage(
 /// camera or the part is not in the image.
 pub(crate) fn silhouette(
     camera: &PinholeCamera,
-    mesh: &TriMesh,
+    part: PartMesh,
     t_camera_part: &Isometry3<f64>,
 ) -> Option<(i64, i64, usize, usize, Vec<bool>)> {
-    let projected = Projected::of(camera, mesh, t_camera_part)?;
+    let projected = Projected::of(camera, part.mesh, t_camera_part)?;
     let (lo, hi) = projected.px.iter().fold(
         ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
         |(lo, hi), p| {
@@ -88,7 +89,7 @@ pub(crate) fn silhouette(
     let (w, h) = ((u1 - u0 + 1) as usize, (v1 - v0 + 1) as usize);
     let (sw, sh) = (w + 2, h + 2);
     let mut mask = vec![0u8; sw * sh];
-    projected.fill(mesh, &mut mask, sw, [u0, v0], 1);
+    projected.fill(part, &mut mask, sw, [u0, v0], 1);
     let set = (0..h)
         .flat_map(|j| {
             mask[(j + 1) * sw + 1..(j + 1) * sw + 1 + w]
@@ -99,9 +100,16 @@ pub(crate) fn silhouette(
     Some((u0, v0, w, h, set))
 }
 
-/// A mesh's vertices in the camera frame and in pixels.
+/// A part's mesh and the triangle across each of its triangles' edges
+/// ([`TriMesh::edge_neighbours`]), to fill its image from its outline.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PartMesh<'a> {
+    pub mesh: &'a TriMesh,
+    pub neighbours: &'a [[u32; 3]],
+}
+
+/// A mesh's vertices in pixels.
 struct Projected {
-    cam: Vec<nalgebra::Point3<f64>>,
     px: Vec<Point2<f64>>,
 }
 
@@ -111,26 +119,30 @@ impl Projected {
         mesh: &TriMesh,
         t_camera_part: &Isometry3<f64>,
     ) -> Option<Projected> {
-        let mut cam = Vec::with_capacity(mesh.vertices.len());
         let mut px = Vec::with_capacity(mesh.vertices.len());
         for v in &mesh.vertices {
-            let p = t_camera_part * v;
-            let q = camera.project(&p)?;
+            let q = camera.project(&(t_camera_part * v))?;
             if !(q.x.is_finite() && q.y.is_finite()) {
                 return None;
             }
-            cam.push(p);
             px.push(q);
         }
-        Some(Projected { cam, px })
+        Some(Projected { px })
     }
 
-    /// Fills the front faces into `mask` (`sw` wide, one cell of margin around), whose cell
-    /// `(U, V)` is the sub-pixel `[U, U + 1) / f` from pixel `origin`; a box holding the cells
-    /// set, `[u_lo, u_hi, v_lo, v_hi]` (empty when `u_lo > u_hi`).
+    /// Fills the image of the front faces into `mask` (`sw` wide, one cell of margin
+    /// around), whose cell `(U, V)` is the sub-pixel `[U, U + 1) / f` from pixel `origin`; a
+    /// box holding the cells set, `[u_lo, u_hi, v_lo, v_hi]` (empty when `u_lo > u_hi`).
+    ///
+    /// The front faces are those whose images keep the orientation a face towards the
+    /// camera has (clockwise on the image, whose `v` points down); all of them turn the same
+    /// way, so a point of the image lies in one of them exactly when their edges wind
+    /// around it. An edge between two front faces is crossed once each way and adds
+    /// nothing: only the others (the outline, and the folds where a front face meets a back
+    /// one) are scanned, a few per row instead of every triangle's two.
     fn fill(
         &self,
-        mesh: &TriMesh,
+        part: PartMesh,
         mask: &mut [u8],
         sw: usize,
         origin: [i64; 2],
@@ -138,36 +150,63 @@ impl Projected {
     ) -> [i64; 4] {
         let sh = mask.len() / sw;
         let scale = f as f64;
+        // sub-pixel (U, V) has its centre at U + 0.5
         let sub: Vec<Point2<f64>> = self
             .px
             .iter()
             .map(|p| {
-                // sub-pixel (U, V) has its centre at U + 0.5
                 Point2::new(
                     (p.x - origin[0] as f64) * scale,
                     (p.y - origin[1] as f64) * scale,
                 )
             })
             .collect();
-        let cam = &self.cam;
+        let triangles = &part.mesh.triangles;
+        let corners = |t: &[u32; 3]| -> Option<[Point2<f64>; 3]> {
+            Some([
+                *sub.get(t[0] as usize)?,
+                *sub.get(t[1] as usize)?,
+                *sub.get(t[2] as usize)?,
+            ])
+        };
+        let front: Vec<bool> = triangles
+            .iter()
+            .map(|t| corners(t).is_some_and(|[a, b, c]| (b - a).perp(&(c - a)) < 0.0))
+            .collect();
+        let mut edges = Vec::new();
+        for (i, t) in triangles.iter().enumerate() {
+            let (true, Some(p)) = (front[i], corners(t)) else {
+                continue;
+            };
+            let across = part.neighbours.get(i).copied().unwrap_or([NO_NEIGHBOUR; 3]);
+            for k in 0..3 {
+                if !front.get(across[k] as usize).copied().unwrap_or(false) {
+                    edges.push((p[k], p[(k + 1) % 3]));
+                }
+            }
+        }
+        let crossings = RowCrossings::of(&edges, sh);
         let mut filled = [i64::MAX, i64::MIN, i64::MAX, i64::MIN];
-        for t in &mesh.triangles {
-            let [a, b, c] = t.map(|i| i as usize);
-            if a.max(b).max(c) >= cam.len() {
-                continue;
-            }
-            let n = (cam[b] - cam[a]).cross(&(cam[c] - cam[a]));
-            // counter-clockwise seen from outside: facing the camera when the normal points
-            // at it
-            if n.dot(&cam[a].coords) >= 0.0 {
-                continue;
-            }
-            if let Some(b) = fill_triangle(mask, sw, sh, [sub[a], sub[b], sub[c]]) {
+        for (r, row) in crossings.rows() {
+            let row_v = r as i64 - 1;
+            let mut winding = 0;
+            for pair in row.windows(2) {
+                winding += pair[0].1;
+                if winding == 0 {
+                    continue;
+                }
+                // the cells whose centres lie in [x_i, x_i+1)
+                let c0 = ceil_i(pair[0].0 - 0.5).max(-1);
+                let c1 = (ceil_i(pair[1].0 - 0.5) - 1).min(sw as i64 - 2);
+                if c0 > c1 {
+                    continue;
+                }
+                mask[r * sw + (c0 + 1) as usize..=r * sw + (c1 + 1) as usize].fill(1);
                 filled = [
-                    filled[0].min(b[0]),
-                    filled[1].max(b[1]),
-                    filled[2].min(b[2]),
-                    filled[3].max(b[3]),
+                    filled[0].min(c0),
+                    filled[1].max(c1),
+                    filled[2].min(row_v),
+                    filled[3].max(row_v),
                 ];
             }
         }
@@ -175,58 +214,60 @@ impl Projected {
     }
 }
 
-/// Sets the sub-pixels of `mask` (`sw x sh`, sub-pixel `(U, V)` at index `(V + 1) * sw + U +
-/// 1`, one of margin around) whose centres lie in the triangle `p` (edges included); a box
-/// holding the sub-pixels set, `[u_lo, u_hi, v_lo, v_hi]`, unless no row is crossed.
-fn fill_triangle(mask: &mut [u8], sw: usize, sh: usize, p: [Point2<f64>; 3]) -> Option<[i64; 4]> {
-    // scanlines between the lowest and highest vertex: the long edge on one side, the two
-    // short ones on the other
-    let mut v = p;
-    v.sort_by(|a, b| a.y.total_cmp(&b.y));
-    let [a, b, c] = v;
-    if !(a.y.is_finite() && c.y.is_finite()) {
-        return None;
-    }
-    // rows V whose centre V + 0.5 lies in [a.y, c.y], within the mask (margin included)
-    let first = ceil_i(a.y - 0.5).max(-1);
-    let last = floor_i(c.y - 0.5).min(sh as i64 - 2);
-    let slope = |s: Point2<f64>, e: Point2<f64>| {
-        if e.y - s.y > 1e-12 {
-            (e.x - s.x) / (e.y - s.y)
-        } else {
-            0.0
-        }
-    };
-    let (long, upper, lower) = (slope(a, c), slope(a, b), slope(b, c));
-    if first > last {
-        return None;
-    }
-    for row_v in first..=last {
-        let yc = row_v as f64 + 0.5;
-        let x_long = a.x + (yc - a.y) * long;
-        let x_short = if yc < b.y {
-            a.x + (yc - a.y) * upper
-        } else {
-            b.x + (yc - b.y) * lower
+/// Where the edges cross each cell row's centre line, sorted along the row: `(x, +1)` for
+/// an edge running down the image (`v` growing), `(x, -1)` for one running up.
+struct RowCrossings {
+    /// Row `r` (cell row `V = r - 1`) holds `at[start[r]..start[r + 1]]`.
+    start: Vec<usize>,
+    at: Vec<(f64, i32)>,
+}
+
+impl RowCrossings {
+    /// The crossings of `edges` (in cells) with the centre lines of the `sh` rows of a
+    /// mask with one row of margin. An edge crosses the rows whose centres lie in `[top,
+    /// bottom)`, so that where two edges meet the row is crossed once.
+    fn of(edges: &[(Point2<f64>, Point2<f64>)], sh: usize) -> RowCrossings {
+        // cell rows V in [first, last] of each edge, cut to the mask's
+        let rows = |(p, q): &(Point2<f64>, Point2<f64>)| {
+            let (top, bottom) = if p.y < q.y { (p.y, q.y) } else { (q.y, p.y) };
+            let first = ceil_i(top - 0.5).max(-1);
+            let last = (ceil_i(bottom - 0.5) - 1).min(sh as i64 - 2);
+            (first, last)
         };
-        let (x_lo, x_hi) = (x_long.min(x_short), x_long.max(x_short));
-        let c0 = ceil_i(x_lo - 0.5).max(-1);
-        let c1 = floor_i(x_hi - 0.5).min(sw as i64 - 2);
-        if c0 > c1 {
-            continue;
+        let mut start = vec![0usize; sh + 1];
+        for e in edges {
+            let (first, last) = rows(e);
+            for r in first..=last {
+                start[(r + 1) as usize + 1] += 1;
+            }
         }
-        let row = (row_v + 1) as usize * sw;
-        mask[row + (c0 + 1) as usize..=row + (c1 + 1) as usize].fill(1);
+        for r in 1..=sh {
+            start[r] += start[r - 1];
+        }
+        let mut at = vec![(0.0, 0); start[sh]];
+        let mut next = start.clone();
+        for e @ (p, q) in edges {
+            let (first, last) = rows(e);
+            let slope = (q.x - p.x) / (q.y - p.y);
+            let w = if q.y > p.y { 1 } else { -1 };
+            for v in first..=last {
+                let r = (v + 1) as usize;
+                at[next[r]] = (p.x + (v as f64 + 0.5 - p.y) * slope, w);
+                next[r] += 1;
+            }
+        }
+        for r in 0..sh {
+            at[start[r]..start[r + 1]].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        RowCrossings { start, at }
     }
-    // the rows' box and the vertices' columns: a box holding every cell set
-    let x_lo = a.x.min(b.x).min(c.x);
-    let x_hi = a.x.max(b.x).max(c.x);
-    Some([
-        ceil_i(x_lo - 0.5).max(-1),
-        floor_i(x_hi - 0.5).min(sw as i64 - 2),
-        first,
-        last,
-    ])
+
+    /// The rows with crossings: `(r, crossings)`.
+    fn rows(&self) -> impl Iterator<Item = (usize, &[(f64, i32)])> {
+        (0..self.start.len() - 1)
+            .map(|r| (r, &self.at[self.start[r]..self.start[r + 1]]))
+            .filter(|(_, row)| !row.is_empty())
+    }
 }
 
 /// `x.floor()` as an integer, by truncation (a call to the C library otherwise, on the
@@ -347,6 +388,25 @@ mod tests {
         }
     }
 
+    fn coverage_of(
+        cam: &PinholeCamera,
+        win: &PixelWindow,
+        mesh: &TriMesh,
+        t: &Isometry3<f64>,
+    ) -> Coverage {
+        let neighbours = mesh.edge_neighbours();
+        coverage(
+            cam,
+            win,
+            PartMesh {
+                mesh,
+                neighbours: &neighbours,
+            },
+            t,
+        )
+        .unwrap()
+    }
+
     /// The plate seen from 1 m above (top towards the camera), its centre at pixel `c`.
     fn pose(c: [f64; 2]) -> Isometry3<f64> {
         // camera looks down +z: turn the plate over so its top faces the camera
@@ -365,7 +425,7 @@ mod tests {
             width: 40,
             height: 40,
         };
-        let c = coverage(&camera(), &win, &plate(0.0103), &pose([100.0, 100.0])).unwrap();
+        let c = coverage_of(&camera(), &win, &plate(0.0103), &pose([100.0, 100.0]));
         let total: f32 = c.value.iter().sum();
         let side = 10.3 / 0.999;
         // sub-pixel sampling: the area is within a sub-pixel row and column of the exact
@@ -389,7 +449,7 @@ mod tests {
             width: 60,
             height: 60,
         };
-        let c = coverage(&camera(), &win, &plate(0.0203), &pose([100.1, 99.8])).unwrap();
+        let c = coverage_of(&camera(), &win, &plate(0.0203), &pose([100.1, 99.8]));
         let side = 20.3 / 0.999;
         let half_sum = |d: &[f32], left: bool, along_u: bool| -> f64 {
             let mut s = 0.0;
@@ -416,30 +476,20 @@ mod tests {
         assert!(cross.abs() < 1e-6, "{cross}");
     }
 
-    #[test]
-    fn the_coverage_is_the_ray_casters_at_sub_pixels() {
-        // a plate turned and tilted, seen off-centre through a distorting lens: the filled
-        // sub-pixels are those whose rays the renderer finds the part on
-        let cam = PinholeCamera {
-            d: [-0.08, 0.05, 0.0004, -0.0003, 0.0],
-            ..camera()
-        };
-        let t = Isometry3::from_parts(
-            Translation3::new(0.035, -0.03, 0.5),
-            UnitQuaternion::from_euler_angles(2.8, 0.3, 0.7),
-        );
-        let mesh = plate(0.012);
-        let fine = crate::sim::optics::supersampled(&cam, SUPERSAMPLE as u32);
+    /// How many sub-pixels of `win` the coverage and the ray caster (on a camera of
+    /// `SUPERSAMPLE` times the resolution) disagree on, and how many pixels are partly
+    /// covered (edge pixels) by the ray caster's count.
+    fn disagreement(
+        cam: &PinholeCamera,
+        win: &PixelWindow,
+        mesh: &TriMesh,
+        t: &Isometry3<f64>,
+    ) -> (f32, f32) {
+        let fine = crate::sim::optics::supersampled(cam, SUPERSAMPLE as u32);
         let hits = crate::vision::render::Renderer::new(&fine)
-            .render_silhouette(&mesh, &t)
+            .render_silhouette(mesh, t)
             .unwrap();
-        let win = PixelWindow {
-            u0: 150,
-            v0: 20,
-            width: 50,
-            height: 50,
-        };
-        let c = coverage(&cam, &win, &mesh, &t).unwrap();
+        let c = coverage_of(cam, win, mesh, t);
         let f = SUPERSAMPLE as u32;
         let (mut differ, mut edge) = (0.0f32, 0.0f32);
         for j in 0..win.height {
@@ -462,11 +512,75 @@ mod tests {
                 }
             }
         }
+        (differ, edge)
+    }
+
+    #[test]
+    fn the_coverage_is_the_ray_casters_at_sub_pixels() {
+        // a plate turned and tilted, seen off-centre through a distorting lens: the filled
+        // sub-pixels are those whose rays the renderer finds the part on
+        let cam = PinholeCamera {
+            d: [-0.08, 0.05, 0.0004, -0.0003, 0.0],
+            ..camera()
+        };
+        let t = Isometry3::from_parts(
+            Translation3::new(0.035, -0.03, 0.5),
+            UnitQuaternion::from_euler_angles(2.8, 0.3, 0.7),
+        );
+        let win = PixelWindow {
+            u0: 150,
+            v0: 20,
+            width: 50,
+            height: 50,
+        };
+        let (differ, edge) = disagreement(&cam, &win, &plate(0.012), &t);
         // the part is in the window, and the two agree but for sub-pixels on an edge
         assert!(edge > 50.0, "{edge} edge pixels");
         assert!(
             differ <= 0.02 * edge,
             "{differ} sub-pixels differ, {edge} edge pixels"
         );
+    }
+
+    #[test]
+    fn a_ring_terminal_with_its_hole_and_folds_is_the_ray_casters() {
+        // the real part, tilted so that its barrel, its tongue's sides and its ring's hole
+        // all show: outline edges, fold edges and an inner outline around the hole
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("data/parts/ring_terminal_m5_6mm2.stl");
+        let mesh = crate::geometry::load_mesh(&path, 1e-3).unwrap();
+        let cam = PinholeCamera {
+            width_px: 400,
+            height_px: 400,
+            fx: 3000.0,
+            fy: 3000.0,
+            cx: 200.0,
+            cy: 200.0,
+            d: [-0.08, 0.05, 0.0004, -0.0003, 0.0],
+            ..camera()
+        };
+        for (k, euler) in [(0.0, 0.0, 0.4), (0.5, 0.2, 1.3), (2.9, -0.6, -0.8)]
+            .into_iter()
+            .enumerate()
+        {
+            let t = Isometry3::from_parts(
+                Translation3::new(0.002, -0.001, 0.3),
+                UnitQuaternion::from_euler_angles(euler.0, euler.1, euler.2),
+            );
+            let win = PixelWindow {
+                u0: 40,
+                v0: 40,
+                width: 320,
+                height: 320,
+            };
+            let c = coverage_of(&cam, &win, &mesh, &t);
+            let area: f32 = c.value.iter().sum();
+            let (differ, edge) = disagreement(&cam, &win, &mesh, &t);
+            assert!(area > 2000.0 && edge > 300.0, "pose {k}: {area} px, {edge}");
+            assert!(
+                differ <= 0.02 * edge,
+                "pose {k}: {differ} sub-pixels differ, {edge} edge pixels"
+            );
+        }
     }
 }

@@ -296,7 +296,7 @@ fn photometric_fit<'a>(check: &'a RenderCheck<'a>, cut: bool) -> PhotometricFit<
     PhotometricFit {
         image: check.image,
         view: &check.view,
-        mesh: check.mesh,
+        part: check.part,
         dark_level: check.dark_level,
         seen: cut.then_some(check.area),
         lens_blur_px: &check.lens_blur_px,
@@ -554,17 +554,20 @@ fn aligned_deviation(
 ) -> Option<f64> {
     let map = entry_to_image(views, entry, placement, h)?;
     let (mut xor, mut hits) = (0u64, 0u64);
-    for j in 0..e_mask.height {
-        for i in 0..e_mask.width {
-            let (u, v) = (e_mask.u0 + i as i64, e_mask.v0 + j as i64);
-            let p = map.apply([u as f64 + 0.5, v as f64 + 0.5]);
+    // the map is affine: along a row each pixel moves the sample by its first column
+    let along_row = [map.a[0][0], map.a[1][0]];
+    for (j, row) in e_mask.set.chunks_exact(e_mask.width.max(1)).enumerate() {
+        let v = e_mask.v0 + j as i64;
+        let mut p = map.apply([e_mask.u0 as f64 + 0.5, v as f64 + 0.5]);
+        for &entry_set in row {
             let (pu, pv) = (floor_i(p[0]), floor_i(p[1]));
+            p = [p[0] + along_row[0], p[1] + along_row[1]];
             if views.seen.is_some_and(|a| !a.contains(pu, pv)) {
                 continue;
             }
             let seen = mask.get(pu, pv);
             hits += u64::from(seen);
-            xor += u64::from(seen != e_mask.set[j * e_mask.width + i]);
+            xor += u64::from(seen != entry_set);
         }
     }
     let det = (map.a[0][0] * map.a[1][1] - map.a[0][1] * map.a[1][0]).abs();

@@ -160,6 +160,9 @@ pub struct PerceptionModel<'a> {
     pub nominal: TableView,
     pub db: &'a ReferenceDb,
     pub mesh: &'a TriMesh,
+    /// The triangle across each edge of the mesh's triangles
+    /// ([`TriMesh::edge_neighbours`]), to fill its images from their outlines.
+    pub mesh_neighbours: Vec<[u32; 3]>,
     pub params: &'a PerceptionParams,
     /// The light table's inner size, metres.
     pub inner_size_m: [f64; 2],
@@ -178,6 +181,7 @@ impl<'a> PerceptionModel<'a> {
             nominal: TableView::nominal(cell),
             db,
             mesh: &cell.part.mesh,
+            mesh_neighbours: cell.part.mesh.edge_neighbours(),
             params,
             inner_size_m: cell.file.light_table.inner_size_mm.map(|v| v * 1e-3),
             t_base_table: cell.t_base_table,
@@ -363,7 +367,10 @@ pub fn perceive_objects(
         seg.height,
     );
     let check = render_check::RenderCheck {
-        mesh: model.mesh,
+        part: coverage::PartMesh {
+            mesh: model.mesh,
+            neighbours: &model.mesh_neighbours,
+        },
         view: *view,
         area: &area,
         inner_size_m: model.inner_size_m,

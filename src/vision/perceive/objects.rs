@@ -92,7 +92,7 @@ impl InnerArea {
             && self
                 .discs
                 .iter()
-                .all(|(c, r)| (x - c[0]).hypot(y - c[1]) > *r)
+                .all(|(c, r)| (x - c[0]).powi(2) + (y - c[1]).powi(2) > r * r)
     }
 
     /// Whether every pixel of the box `[u0, u1) x [v0, v1)` is inside (a quick test that

@@ -30,7 +30,6 @@ use super::coverage::{self, PixelWindow, floor_i};
 use super::local_mask::LocalMask;
 use super::objects::InnerArea;
 use super::placement::Placement;
-use crate::geometry::TriMesh;
 use crate::vision::TableView;
 use crate::vision::segment::Mono8Image;
 
@@ -81,7 +80,7 @@ const MAX_STEP_RAD: f64 = 0.02;
 pub(crate) struct PhotometricFit<'a> {
     pub image: &'a Mono8Image,
     pub view: &'a TableView,
-    pub mesh: &'a TriMesh,
+    pub part: coverage::PartMesh<'a>,
     /// Pixels at or below this grey level are dark: those not of the blob are another
     /// object's (a part, a marker, a wall), which the model does not draw.
     pub dark_level: u8,
@@ -250,6 +249,8 @@ struct ImageTurn {
     centre: [f64; 2],
     /// +1 when a positive yaw turns the image positively (u towards v), -1 otherwise.
     sign: f64,
+    /// Each fitted pixel's centre from the pivot, and its grey level.
+    offsets: Vec<([f32; 2], f32)>,
 }
 
 impl ImageTurn {
@@ -259,43 +260,54 @@ impl ImageTurn {
         let b = view.table_to_pixel([pivot_m[0], pivot_m[1] + 1e-3, height_m])?;
         // x to y is a positive yaw: the image's cross product of the two gives its sense
         let cross = (a[0] - c[0]) * (b[1] - c[1]) - (a[1] - c[1]) * (b[0] - c[0]);
+        let centre = [c[0] - win.frame.u0 as f64, c[1] - win.frame.v0 as f64];
+        let offsets = win
+            .pixels
+            .iter()
+            .map(|&(idx, grey)| {
+                let (i, j) = (idx % win.frame.width, idx / win.frame.width);
+                (
+                    [
+                        (i as f64 + 0.5 - centre[0]) as f32,
+                        (j as f64 + 0.5 - centre[1]) as f32,
+                    ],
+                    grey as f32,
+                )
+            })
+            .collect();
         Some(ImageTurn {
-            centre: [c[0] - win.frame.u0 as f64, c[1] - win.frame.v0 as f64],
+            centre,
             sign: cross.signum(),
+            offsets,
         })
     }
 
     /// The SSD of the fitted pixels against the coverage `c` turned by yaw `d_rad`, with
     /// backlight and contrast fitted linearly (saturation ignored: this only ranks yaws).
+    /// Sums in `f32` per row of a few hundred pixels at most would do; they are kept in
+    /// `f64`, the samples in `f32` (a window of 100 px is located to 1e-5 px).
     fn ssd(&self, win: &Window, c: &[f32], d_rad: f64) -> f64 {
         let (s, co) = (self.sign * d_rad).sin_cos();
-        let (mut n, mut sc, mut scc, mut sg, mut sgg, mut sgc) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for &(idx, grey) in &win.pixels {
-            let (i, j) = (
-                (idx % win.frame.width) as f64 + 0.5,
-                (idx / win.frame.width) as f64 + 0.5,
-            );
-            let (du, dv) = (i - self.centre[0], j - self.centre[1]);
+        let (s, co) = (s as f32, co as f32);
+        // window sample (i, j) sits at pixel centre (i + 0.5, j + 0.5)
+        let (cu, cv) = ((self.centre[0] - 0.5) as f32, (self.centre[1] - 0.5) as f32);
+        let (mut sc, mut scc, mut sg, mut sgg, mut sgc) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+        for &([du, dv], grey) in &self.offsets {
             // where the turned pixel came from: the inverse turn
-            let u = self.centre[0] + co * du + s * dv;
-            let v = self.centre[1] - s * du + co * dv;
-            let x = f64::from(bilinear(
-                c,
-                win.frame.width,
-                win.frame.height,
-                u - 0.5,
-                v - 0.5,
-            ));
-            n += 1.0;
+            let u = cu + co * du + s * dv;
+            let v = cv - s * du + co * dv;
+            let x = bilinear(c, win.frame.width, win.frame.height, u, v);
+            let (x, g) = (f64::from(x), f64::from(grey));
             sc += x;
             scc += x * x;
-            sg += grey;
-            sgg += grey * grey;
-            sgc += grey * x;
+            sg += g;
+            sgg += g * g;
+            sgc += g * x;
         }
-        let var_c = scc - sc * sc / n.max(1.0);
-        let var_g = sgg - sg * sg / n.max(1.0);
-        let cov = sgc - sc * sg / n.max(1.0);
+        let n = (self.offsets.len() as f64).max(1.0);
+        let var_c = scc - sc * sc / n;
+        let var_g = sgg - sg * sg / n;
+        let cov = sgc - sc * sg / n;
         if var_c <= 1e-9 || cov >= 0.0 {
             return var_g.max(0.0);
         }
@@ -305,18 +317,18 @@ impl ImageTurn {
 
 /// The bilinear interpolation of `c` (`width x height`, sample `(i, j)` at `(i, j)`) at
 /// `(x, y)`; zero outside.
-fn bilinear(c: &[f32], width: usize, height: usize, x: f64, y: f64) -> f32 {
-    let (x0, y0) = (floor_i(x) as f64, floor_i(y) as f64);
-    let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
-    let at = |i: f64, j: f64| -> f32 {
-        if i < 0.0 || j < 0.0 || i >= width as f64 || j >= height as f64 {
+fn bilinear(c: &[f32], width: usize, height: usize, x: f32, y: f32) -> f32 {
+    let (i, j) = (floor_i(f64::from(x)), floor_i(f64::from(y)));
+    let (fx, fy) = (x - i as f32, y - j as f32);
+    let at = |i: i64, j: i64| -> f32 {
+        if i < 0 || j < 0 || i >= width as i64 || j >= height as i64 {
             0.0
         } else {
             c[j as usize * width + i as usize]
         }
     };
-    let top = at(x0, y0) * (1.0 - fx) + at(x0 + 1.0, y0) * fx;
-    let bottom = at(x0, y0 + 1.0) * (1.0 - fx) + at(x0 + 1.0, y0 + 1.0) * fx;
+    let top = at(i, j) * (1.0 - fx) + at(i + 1, j) * fx;
+    let bottom = at(i, j + 1) * (1.0 - fx) + at(i + 1, j + 1) * fx;
     top * (1.0 - fy) + bottom * fy
 }
 
@@ -598,7 +610,7 @@ impl PhotometricFit<'_> {
         p: &Placement,
     ) -> Option<coverage::Coverage> {
         let t_camera_part = self.view.t_table_camera.inverse() * p.t_table_place() * t_table_part;
-        coverage::coverage(&self.view.camera, &win.frame, self.mesh, &t_camera_part)
+        coverage::coverage(&self.view.camera, &win.frame, self.part, &t_camera_part)
     }
 
     /// `J^T J` and `J^T r` of the residuals at `theta` (whose coverage is `c0`): the

@@ -17,7 +17,6 @@ use super::local_mask::{LocalMask, Moments};
 use super::objects::InnerArea;
 use super::placement::Placement;
 use super::plane_moments::{PlaneMoments, axis_difference_rad};
-use crate::geometry::TriMesh;
 use crate::vision::TableView;
 use crate::vision::segment::Mono8Image;
 
@@ -32,7 +31,7 @@ type ClippedRender = (LocalMask, usize);
 /// Renders the part as the actual camera sees it, inside the table's inner area (the
 /// observed blobs are cut to it, so a part by a wall is compared on what of it is seen).
 pub(crate) struct RenderCheck<'a> {
-    pub mesh: &'a TriMesh,
+    pub part: coverage::PartMesh<'a>,
     pub view: TableView,
     pub area: &'a InnerArea,
     /// The table's inner size (between the walls), metres.
@@ -85,7 +84,7 @@ impl RenderCheck<'_> {
     pub fn render(&self, t_table_part: &Isometry3<f64>, p: &Placement) -> Option<ClippedRender> {
         let t_camera_part = self.view.t_table_camera.inverse() * p.t_table_place() * t_table_part;
         let (u0, v0, width, height, set) =
-            coverage::silhouette(&self.view.camera, self.mesh, &t_camera_part)?;
+            coverage::silhouette(&self.view.camera, self.part, &t_camera_part)?;
         let whole = LocalMask {
             u0,
             v0,
@@ -100,7 +99,8 @@ impl RenderCheck<'_> {
     /// faces, metres (negative inside a wall).
     pub fn wall_clearance_m(&self, t_table_part: &Isometry3<f64>) -> f64 {
         let [hx, hy] = self.inner_size_m.map(|s| 0.5 * s);
-        self.mesh
+        self.part
+            .mesh
             .vertices
             .iter()
             .map(|v| {
