@@ -104,6 +104,54 @@ fn identified_parts_are_in_their_true_pose_and_place() {
     );
 }
 
+/// A lens blur well above the simulator's default range: the markers measure it (against
+/// the simulator's own sigma), and the outline checks, which compare each blob with the blob
+/// its pose leaves in the image so blurred, still identify most settled parts and never one
+/// wrongly.
+#[test]
+fn a_wider_lens_blur_is_measured_on_the_markers_and_modelled_in_the_checks() {
+    let cell = cell();
+    let params = PerceptionParams::default();
+    let model = PerceptionModel::new(cell, db(), &params);
+    let wide = SimParams {
+        blur_sigma_px: [1.2, 1.6],
+        ..SimParams::default()
+    };
+    let sim = LightTableSim::new(cell, wide).expect("simulator");
+    let mut total = VisionScore::default();
+    for index in 0..14 {
+        let (image, labels) = sim.image_with_labels(13, index);
+        let true_blur = image.truth.blur_sigma_px;
+        let img = Mono8Image::new(image.width_px, image.height_px, image.pixels).unwrap();
+        let scene = perceive(&img, &model).expect("a frame with backlight");
+        let measured = scene
+            .markers
+            .as_ref()
+            .and_then(|m| m.lens_blur_px)
+            .expect("markers and their blur");
+        assert!(
+            (measured - true_blur).abs() < 0.04,
+            "image {index}: blur {measured:.3} px measured, {true_blur:.3} px true"
+        );
+        let score = score_image(&scene, &image.truth, &labels, &ScoreParams::default());
+        assert_eq!(
+            score.false_identifications, 0,
+            "image {index}: {:?}",
+            score.false_poses
+        );
+        total.add(&score);
+    }
+    total.finish();
+    // 91 of 96 here; binary renders cut at pixel centres identify 87 (0.906)
+    assert!(total.settled > 80, "{} settled parts", total.settled);
+    assert!(
+        total.recall() >= 0.93,
+        "recall {:.3} over {} settled parts",
+        total.recall(),
+        total.settled
+    );
+}
+
 /// The one-sided silhouette renderer sees what the full renderer sees (a closed mesh: every
 /// ray that meets it crosses a face turned towards the camera).
 #[test]

@@ -375,6 +375,8 @@ impl LightTableSim {
             t_base_table: mat4(&self.t_base_table),
             markers_px,
             exposure_gain: exposure.gain,
+            blur_sigma_px: exposure.blur_sigma_px,
+            noise_sigma: exposure.noise_sigma,
             parts,
         };
         (

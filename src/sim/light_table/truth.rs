@@ -60,5 +60,11 @@ pub struct GroundTruth {
     pub markers_px: [[f64; 2]; 4],
     /// The global exposure factor of this image (changing daylight, auto-gain off).
     pub exposure_gain: f64,
+    /// The lens blur of this image (a Gaussian's sigma, pixels) and the sensor noise's
+    /// standard deviation (grey levels).
+    #[serde(default)]
+    pub blur_sigma_px: f64,
+    #[serde(default)]
+    pub noise_sigma: f64,
     pub parts: Vec<PartTruth>,
 }

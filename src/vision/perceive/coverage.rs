@@ -59,6 +59,23 @@ pub(crate) fn coverage(
     Some(block_sums(&mask, sw, window, filled))
 }
 
+/// The coverage of `window` alone, without its derivatives (a third of the summing).
+pub(crate) fn coverage_value(
+    camera: &PinholeCamera,
+    window: &PixelWindow,
+    part: PartMesh,
+    t_camera_part: &Isometry3<f64>,
+) -> Option<Vec<f32>> {
+    let projected = Projected::of(camera, part.mesh, t_camera_part)?;
+    let (sw, sh) = (
+        window.width * SUPERSAMPLE + 2,
+        window.height * SUPERSAMPLE + 2,
+    );
+    let mut mask = vec![0u8; sw * sh];
+    let filled = projected.fill(part, &mut mask, sw, [window.u0, window.v0], SUPERSAMPLE);
+    Some(block_values(&mask, sw, window, filled))
+}
+
 /// The pixels of `camera`'s image whose centres `mesh` at `t_camera_part` covers, in the box
 /// of its projected vertices (cut to the image): `(u0, v0, width, height, set)`, `set`
 /// row-major. The same pixels as [`crate::vision::render::Renderer::render_silhouette`]
@@ -283,6 +300,38 @@ pub(crate) fn ceil_i(x: f64) -> i64 {
     if (t as f64) < x { t + 1 } else { t }
 }
 
+/// The coverage of each window pixel from the sub-pixel mask (one cell of margin around).
+fn block_values(mask: &[u8], sw: usize, window: &PixelWindow, filled: [i64; 4]) -> Vec<f32> {
+    let f = SUPERSAMPLE;
+    let (w, h) = (window.width, window.height);
+    let mut value = vec![0f32; w * h];
+    if filled[0] > filled[1] || w == 0 || h == 0 {
+        return value;
+    }
+    let px = |sub: i64, len: usize| (sub.div_euclid(f as i64)).clamp(0, len as i64 - 1) as usize;
+    let (i0, i1) = (px(filled[0], w), px(filled[1], w));
+    let (j0, j1) = (px(filled[2], h), px(filled[3], h));
+    let unit = 1.0 / (f * f) as f32;
+    let mut sums = vec![0u16; w];
+    for j in j0..=j1 {
+        sums[i0..=i1].fill(0);
+        // sub-pixel rows j f .. j f + f at indices + 1, columns likewise
+        for sv in j * f + 1..j * f + f + 1 {
+            let row = &mask[sv * sw + 1..sv * sw + 1 + w * f];
+            for i in i0..=i1 {
+                sums[i] += row[i * f..i * f + f]
+                    .iter()
+                    .map(|&x| u16::from(x))
+                    .sum::<u16>();
+            }
+        }
+        for i in i0..=i1 {
+            value[j * w + i] = f32::from(sums[i]) * unit;
+        }
+    }
+    value
+}
+
 /// The coverage of each window pixel from the sub-pixel mask, and its change when the mask
 /// moves one sub-pixel either way along each axis (a central difference, per pixel of
 /// motion).
@@ -437,6 +486,27 @@ mod tests {
         // the pixel at the centre is covered, one far away is not
         assert_eq!(c.value[20 * 40 + 20], 1.0);
         assert_eq!(c.value[2 * 40 + 2], 0.0);
+    }
+
+    #[test]
+    fn the_coverage_alone_is_the_coverage_with_derivatives() {
+        let win = PixelWindow {
+            u0: 83,
+            v0: 81,
+            width: 37,
+            height: 29,
+        };
+        let mesh = plate(0.0203);
+        let neighbours = mesh.edge_neighbours();
+        let part = PartMesh {
+            mesh: &mesh,
+            neighbours: &neighbours,
+        };
+        let t = pose([100.3, 99.6]);
+        let full = coverage(&camera(), &win, part, &t).unwrap();
+        let value = coverage_value(&camera(), &win, part, &t).unwrap();
+        assert!(full.value.iter().any(|&c| c > 0.0 && c < 1.0));
+        assert_eq!(value, full.value);
     }
 
     #[test]

@@ -18,6 +18,7 @@
 mod coverage;
 mod error;
 mod identify;
+mod lens_blur;
 mod local_mask;
 mod objects;
 mod photometric;
@@ -38,7 +39,7 @@ use nalgebra::Isometry3;
 use crate::cell::Cell;
 use crate::geometry::TriMesh;
 use crate::vision::TableView;
-use crate::vision::markers::{MarkerLayout, find_markers};
+use crate::vision::markers::{Marker, MarkerLayout, find_markers};
 use crate::vision::reference::ReferenceDb;
 use crate::vision::segment::{Mono8Image, Segmentation, segment};
 use identify::Views;
@@ -209,8 +210,15 @@ pub fn perceive(img: &Mono8Image, model: &PerceptionModel) -> Result<Scene, Perc
     let (markers, markers_error, objects) =
         match find_markers(img, &seg, &model.markers, &model.nominal) {
             Ok(fit) => {
-                let labels: Vec<u32> = fit.markers.iter().map(|m| m.blob_label).collect();
-                let objects = perceive_objects(img, &seg, model, &fit.view, &labels);
+                let lens_blur_px = lens_blur::from_markers(
+                    img,
+                    &seg,
+                    &fit.view,
+                    &fit.markers,
+                    model.markers.radius_m,
+                );
+                let objects =
+                    perceive_objects(img, &seg, model, &fit.view, &fit.markers, lens_blur_px);
                 let markers = SceneMarkers {
                     centres_px: std::array::from_fn(|i| {
                         fit.markers
@@ -224,6 +232,7 @@ pub fn perceive(img: &Mono8Image, model: &PerceptionModel) -> Result<Scene, Perc
                     homography: fit.homography,
                     rms_px: fit.rms_px,
                     view: fit.view,
+                    lens_blur_px,
                 };
                 (Some(markers), None, objects)
             }
@@ -341,14 +350,17 @@ fn objects_on_table(
 type Classified = (BlobVerdict, Vec<PoseScore>, Vec<[f64; 2]>);
 
 /// Perceives the objects of a segmented image seen through `view` (the marker-fixed camera
-/// pose), leaving out the blobs `marker_labels`.
+/// pose), leaving out the blobs of the `markers` seen whole, with the lens blur measured on
+/// them (`None`: the first photometric fit measures it).
 pub fn perceive_objects(
     img: &Mono8Image,
     seg: &Segmentation,
     model: &PerceptionModel,
     view: &TableView,
-    marker_labels: &[u32],
+    markers: &[Marker],
+    lens_blur_px: Option<f64>,
 ) -> Vec<SceneObject> {
+    let marker_labels: Vec<u32> = markers.iter().map(|m| m.blob_label).collect();
     let db = model.db;
     let params = model.params;
     let views = Views {
@@ -376,7 +388,7 @@ pub fn perceive_objects(
         inner_size_m: model.inner_size_m,
         image: img,
         dark_level: seg.threshold.level,
-        lens_blur_px: std::cell::Cell::new(None),
+        lens_blur_px: std::cell::Cell::new(lens_blur_px),
     };
     let smallest_part_m2 = db
         .poses
@@ -394,7 +406,7 @@ pub fn perceive_objects(
         model,
         view,
         &area,
-        marker_labels,
+        &marker_labels,
         |i, blobs, mask, area_m2| {
             // a cut blob showing less than the visible share of the smallest pose cannot be
             // identified (the observed area, seen in perspective, is if anything larger)

@@ -51,7 +51,7 @@ const PATCH_PX: usize = 5;
 const FOREIGN_PX: i64 = 3;
 /// The lens blur assumed by the yaw scan, pixels (the simulated camera's is 0.5-0.9 px; the
 /// place is insensitive to it, being symmetric about an edge). The fits then measure it.
-const BLUR_SIGMA_PX: f64 = 0.7;
+pub(super) const BLUR_SIGMA_PX: f64 = 0.7;
 /// The range of lens blurs (pixels) searched, and the search's final bracket.
 const BLUR_RANGE_PX: [f64; 2] = [0.3, 1.8];
 const BLUR_TOLERANCE_PX: f64 = 0.02;
@@ -87,7 +87,7 @@ pub(crate) struct PhotometricFit<'a> {
     /// For a blob cut by a wall or a marker: what of the table is seen (only there is fitted).
     pub seen: Option<&'a InnerArea>,
     /// The lens blur of the image (pixels), once measured: one lens and one focus for the
-    /// whole table, so the first fit measures it and the others take it.
+    /// whole table, so the markers (or else the first fit) measure it and the fits take it.
     pub lens_blur_px: &'a Cell<Option<f64>>,
 }
 
@@ -370,8 +370,9 @@ impl PhotometricFit<'_> {
         self.descend(&win, t_table_part, theta, c0, scan.second_ssd)
     }
 
-    /// The image's lens blur: measured on `sharp` in `win` the first time, then remembered;
-    /// a compact silhouette's fit measures it again (its yaw rests on a feature a pixel or
+    /// The image's lens blur: the markers' ([`super::lens_blur`]); where they gave none,
+    /// measured on `sharp` in `win` the first time, then remembered. A compact silhouette's
+    /// fit measures it again (its yaw rests on a feature a pixel or
     /// two wide, whose grey levels the blur shapes).
     fn lens_blur(&self, win: &Window, sharp: &[f32]) -> f64 {
         if let Some(sigma) = self.lens_blur_px.get()
@@ -407,6 +408,22 @@ impl PhotometricFit<'_> {
         let (b, k) = linear_fit(&win, &c0.c)?;
         let theta = Params::new(start.x_m, start.y_m, start.yaw_rad, b, k);
         self.descend(&win, t_table_part, theta, c0, f64::INFINITY)
+    }
+
+    /// The lens blur (pixels) that makes the object `t_table_part` at `at`, whose blob is
+    /// `obs_mask`, explain the grey levels around it best: for an object whose place is
+    /// known well (a marker, centred on its grey-level centroid), before any part is
+    /// identified. `None` as for [`Self::align`].
+    pub fn measure_blur(
+        &self,
+        t_table_part: &Isometry3<f64>,
+        at: Placement,
+        obs_mask: &LocalMask,
+        height_m: f64,
+    ) -> Option<f64> {
+        let win = self.window(obs_mask, obs_mask, [at.x_m, at.y_m], height_m, false)?;
+        let sharp = self.sharp_value(&win, t_table_part, &at)?;
+        Some(fit_blur(&win, &sharp))
     }
 
     /// Levenberg-Marquardt from `theta` (whose coverage is `c0`); `second_ssd` is the SSD
@@ -486,7 +503,7 @@ impl PhotometricFit<'_> {
         pivot_m: [f64; 2],
         height_m: f64,
     ) -> Option<YawScan> {
-        let c0 = blur_value(win, &self.sharp_coverage(win, t_table_part, start)?.value);
+        let c0 = blur_value(win, &self.sharp_value(win, t_table_part, start)?);
         let turn = ImageTurn::of(self.view, win, pivot_m, height_m)?;
         let n = (std::f64::consts::PI / SCAN_STEP_RAD).round() as i64;
         let profile: Vec<(f64, f64)> = (-n..n)
@@ -498,7 +515,7 @@ impl PhotometricFit<'_> {
         let minima = separate_minima(&profile);
         let exact = |d: f64| -> Option<(f64, Placement)> {
             let p = turned_about(start, pivot_m, d);
-            let c = blur_value(win, &self.sharp_coverage(win, t_table_part, &p)?.value);
+            let c = blur_value(win, &self.sharp_value(win, t_table_part, &p)?);
             let (b, k) = linear_fit(win, &c)?;
             let e = ssd(win, &Params::new(p.x_m, p.y_m, p.yaw_rad, b, k), &c);
             Some((e, p))
@@ -602,6 +619,17 @@ impl PhotometricFit<'_> {
         })
     }
 
+    /// [`Self::sharp_coverage`] without its derivatives.
+    fn sharp_value(
+        &self,
+        win: &Window,
+        t_table_part: &Isometry3<f64>,
+        p: &Placement,
+    ) -> Option<Vec<f32>> {
+        let t_camera_part = self.view.t_table_camera.inverse() * p.t_table_place() * t_table_part;
+        coverage::coverage_value(&self.view.camera, &win.frame, self.part, &t_camera_part)
+    }
+
     /// The share of each window pixel the part at `p` covers (no blur).
     fn sharp_coverage(
         &self,
@@ -630,10 +658,7 @@ impl PhotometricFit<'_> {
             true => {
                 let mut q = placement_of(theta);
                 q.yaw_rad += STEP_RAD;
-                Some(blur_value(
-                    win,
-                    &self.sharp_coverage(win, t_table_part, &q)?.value,
-                ))
+                Some(blur_value(win, &self.sharp_value(win, t_table_part, &q)?))
             }
         };
         let [[ux, uy], [vx, vy]] = win.px_per_m;
@@ -652,10 +677,7 @@ impl PhotometricFit<'_> {
                 let mut along_y = placement_of(theta);
                 along_y.y_m += STEP_M;
                 let c = |p: &Placement| -> Option<Vec<f32>> {
-                    Some(blur_value(
-                        win,
-                        &self.sharp_coverage(win, t_table_part, p)?.value,
-                    ))
+                    Some(blur_value(win, &self.sharp_value(win, t_table_part, p)?))
                 };
                 Some((c(&along_x)?, c(&along_y)?))
             }
@@ -849,7 +871,7 @@ fn fit_blur(win: &Window, sharp: &[f32]) -> f64 {
 
 /// Separable Gaussian blur of standard deviation `sigma_px` (kernel to 3 sigma, zero
 /// outside the window: the part's coverage is zero there).
-fn blurred(c: &[f32], width: usize, height: usize, sigma_px: f64) -> Vec<f32> {
+pub(super) fn blurred(c: &[f32], width: usize, height: usize, sigma_px: f64) -> Vec<f32> {
     let r = (3.0 * sigma_px).ceil() as usize;
     let mut kernel: Vec<f32> = (0..=2 * r)
         .map(|i| {

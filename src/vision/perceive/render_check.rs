@@ -13,8 +13,10 @@ use std::cell::Cell;
 use nalgebra::Isometry3;
 
 use super::coverage;
+use super::coverage::PixelWindow;
 use super::local_mask::{LocalMask, Moments};
 use super::objects::InnerArea;
+use super::photometric::{BLUR_SIGMA_PX, blurred};
 use super::placement::Placement;
 use super::plane_moments::{PlaneMoments, axis_difference_rad};
 use crate::vision::TableView;
@@ -40,7 +42,8 @@ pub(crate) struct RenderCheck<'a> {
     pub image: &'a Mono8Image,
     /// The segmentation's threshold: pixels at or below it are dark.
     pub dark_level: u8,
-    /// The image's lens blur, pixels, once a photometric fit has measured it.
+    /// The image's lens blur, pixels: the markers' or, without them, the first photometric
+    /// fit's.
     pub lens_blur_px: Cell<Option<f64>>,
 }
 
@@ -173,11 +176,9 @@ impl RenderCheck<'_> {
         Some(self.scored(
             t_table_part,
             placement,
-            obs_mask,
-            obs,
+            (obs_mask, obs),
             residual,
-            mask,
-            hidden,
+            (mask, hidden),
         ))
     }
 
@@ -199,37 +200,86 @@ impl RenderCheck<'_> {
         Some(self.scored(
             t_table_part,
             p,
-            obs_mask,
-            obs,
+            (obs_mask, obs),
             (centre_distance_m(&target, &r), 0.0),
-            rendered,
-            hidden,
+            (rendered, hidden),
         ))
     }
 
-    /// The measures of the render `mask` (with `hidden` pixels outside the inner area) of
-    /// the part at `placement` against the blob.
-    #[allow(clippy::too_many_arguments)]
+    /// The blob the part of stable pose `t_table_part` at `at` leaves in the image, as the
+    /// blob `obs_mask` was cut (see [`LocalMask::rethreshold`]): where the coverage, blurred
+    /// by the lens blur, reaches half of its upper decile over the blob (the threshold lies
+    /// halfway between the backlight and the blob's darkest tenth). A binary render cut at
+    /// pixel centres keeps the corners and the features thinner than the blur that the
+    /// image rounds off and loses; this keeps only what the image shows. `render` is the
+    /// binary render at `at`, for the window. `None` when the part cannot be rendered.
+    fn imaged(
+        &self,
+        t_table_part: &Isometry3<f64>,
+        at: Placement,
+        obs_mask: &LocalMask,
+        render: &LocalMask,
+    ) -> Option<LocalMask> {
+        let sigma = self.lens_blur_px.get().unwrap_or(BLUR_SIGMA_PX);
+        // the blur's reach around the blob and the render
+        let m = (3.0 * sigma).ceil() as i64 + 1;
+        let u0 = obs_mask.u0.min(render.u0) - m;
+        let v0 = obs_mask.v0.min(render.v0) - m;
+        let u1 = (obs_mask.u0 + obs_mask.width as i64).max(render.u0 + render.width as i64) + m;
+        let v1 = (obs_mask.v0 + obs_mask.height as i64).max(render.v0 + render.height as i64) + m;
+        let frame = PixelWindow {
+            u0,
+            v0,
+            width: (u1 - u0) as usize,
+            height: (v1 - v0) as usize,
+        };
+        let t_camera_part = self.view.t_table_camera.inverse() * at.t_table_place() * t_table_part;
+        let sharp = coverage::coverage_value(&self.view.camera, &frame, self.part, &t_camera_part)?;
+        let c = blurred(&sharp, frame.width, frame.height, sigma);
+        let mut on_blob: Vec<f32> = (0..c.len())
+            .filter(|&k| obs_mask.get(u0 + (k % frame.width) as i64, v0 + (k / frame.width) as i64))
+            .map(|k| c[k])
+            .collect();
+        if on_blob.is_empty() {
+            return None;
+        }
+        let decile = on_blob.len() * 9 / 10;
+        let (_, &mut upper, _) = on_blob.select_nth_unstable_by(decile, f32::total_cmp);
+        let cut = 0.5 * upper;
+        Some(LocalMask {
+            u0,
+            v0,
+            width: frame.width,
+            height: frame.height,
+            set: c.iter().map(|&x| x >= cut && x > 0.0).collect(),
+        })
+    }
+
+    /// The measures of the part at `placement` against the blob (`obs_mask`, its moments):
+    /// its imaged silhouette (the blob it would leave in the image) against the blob's; the
+    /// binary render `mask` (with `hidden` pixels outside the inner area) stands in where
+    /// the grey levels fix no imaged one.
     fn scored(
         &self,
         t_table_part: &Isometry3<f64>,
         placement: Placement,
-        obs_mask: &LocalMask,
-        obs: &Moments,
+        (obs_mask, obs): (&LocalMask, &Moments),
         residual: (f64, f64),
-        mask: LocalMask,
-        hidden: usize,
+        (mask, hidden): ClippedRender,
     ) -> Refined {
         let shown = mask.set.iter().filter(|&&x| x).count();
-        let xor = xor_count(obs_mask, &mask);
+        let imaged = self
+            .imaged(t_table_part, placement, obs_mask, &mask)
+            .map_or(mask, |m| m.clipped(self.area).0);
+        let xor = xor_count(obs_mask, &imaged);
         Refined {
             placement,
             deviation: xor as f64 / obs.area_px.max(1.0),
-            edge_deviation_px: xor as f64 / outline_pixels(&mask).max(1) as f64,
+            edge_deviation_px: xor as f64 / outline_pixels(&imaged).max(1) as f64,
             hidden_fraction: hidden as f64 / (shown + hidden).max(1) as f64,
             wall_clearance_m: self.wall_clearance_m(&(placement.t_table_place() * t_table_part)),
             residual,
-            mask,
+            mask: imaged,
         }
     }
 }

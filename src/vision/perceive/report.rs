@@ -38,6 +38,8 @@ pub struct MarkersReport {
     /// Row-major 3x3: undistorted pixels (`K` times normalised coordinates) to table-frame
     /// metres on the table plane, `(x, y, w) = H (u, v, 1)`.
     pub homography_px_to_table: [[f64; 3]; 3],
+    /// The lens blur measured on the markers (a Gaussian's sigma, pixels), if any.
+    pub lens_blur_px: Option<f64>,
     /// The camera's optical frame in the robot base frame, as the markers fix it.
     #[serde(rename = "T_base_camera")]
     pub t_base_camera: Mat4,
@@ -81,6 +83,7 @@ impl SceneReport {
             centres_px: m.centres_px,
             recovered_from_rim: m.recovered,
             rms_px: m.rms_px,
+            lens_blur_px: m.lens_blur_px,
             homography_px_to_table: std::array::from_fn(|i| {
                 std::array::from_fn(|j| m.homography[(i, j)])
             }),

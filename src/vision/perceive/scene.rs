@@ -109,6 +109,9 @@ pub struct SceneMarkers {
     pub rms_px: f64,
     /// The camera's pose in the table frame, as the markers fix it.
     pub view: TableView,
+    /// The lens blur measured on the markers seen whole (a Gaussian's sigma, pixels);
+    /// `None` when none could be measured.
+    pub lens_blur_px: Option<f64>,
 }
 
 /// The result of perceiving one image.
