@@ -1,5 +1,5 @@
-//! Perception under imaging other than the simulator's default: sharper or finer anti-aliasing,
-//! a wider lens blur, more noise. Prints, per setting, the false identifications and the
+//! Perception under imaging other than the simulator's default: finer anti-aliasing, a wider
+//! or a narrower lens blur, more noise. Prints, per setting, the false identifications and the
 //! recall over settled parts, so that a limit tuned on the default images can be seen to
 //! hold (or to cost recall) elsewhere.
 //!
@@ -29,7 +29,7 @@ fn main() {
         blur_sigma_px: [0.9, 1.3],
         ..default.clone()
     };
-    let settings: [(&str, SimParams, &PerceptionParams); 5] = [
+    let settings: [(&str, SimParams, &PerceptionParams); 8] = [
         ("default", default.clone(), &params),
         (
             "4x anti-aliasing",
@@ -41,6 +41,31 @@ fn main() {
         ),
         ("blur 0.9-1.3 px", wide_blur.clone(), &params),
         ("the same, no grey check", wide_blur, &unchecked),
+        (
+            "blur 1.4-1.8 px",
+            SimParams {
+                blur_sigma_px: [1.4, 1.8],
+                ..default.clone()
+            },
+            &params,
+        ),
+        (
+            "blur 0.3-0.5 px",
+            SimParams {
+                blur_sigma_px: [0.3, 0.5],
+                ..default.clone()
+            },
+            &params,
+        ),
+        (
+            "the same, 4x anti-alias",
+            SimParams {
+                blur_sigma_px: [0.3, 0.5],
+                supersample: 4,
+                ..default.clone()
+            },
+            &params,
+        ),
         (
             "noise 5-7 grey levels",
             SimParams {
