@@ -28,26 +28,43 @@ pub(crate) struct Moments {
     pub cov_px2: [f64; 3],
 }
 
-impl Moments {
-    fn of(points: impl Iterator<Item = (f64, f64)>) -> Option<Moments> {
-        let (mut n, mut su, mut sv, mut suu, mut suv, mut svv) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for (u, v) in points {
-            n += 1.0;
-            su += u;
-            sv += v;
-            suu += u * u;
-            suv += u * v;
-            svv += v * v;
-        }
-        (n > 0.0).then(|| {
-            let (cu, cv) = (su / n, sv / n);
+/// Integer sums over pixels `(i, j)` of a raster: count, first and second powers. Summed in
+/// the raster's own coordinates, exactly, so that no large image offset cancels digits in
+/// the central moments.
+#[derive(Debug, Clone, Copy, Default)]
+struct PixelSums {
+    n: u64,
+    si: u64,
+    sj: u64,
+    sii: u64,
+    sij: u64,
+    sjj: u64,
+}
+
+impl PixelSums {
+    #[inline]
+    fn add(&mut self, i: usize, j: usize) {
+        let (i, j) = (i as u64, j as u64);
+        self.n += 1;
+        self.si += i;
+        self.sj += j;
+        self.sii += i * i;
+        self.sij += i * j;
+        self.sjj += j * j;
+    }
+
+    /// The moments of the pixels, raster pixel `(0, 0)` being image pixel `origin`.
+    fn moments(&self, origin: [i64; 2]) -> Option<Moments> {
+        (self.n > 0).then(|| {
+            let n = self.n as f64;
+            let (mi, mj) = (self.si as f64 / n, self.sj as f64 / n);
             Moments {
                 area_px: n,
-                centre_px: [cu, cv],
+                centre_px: [origin[0] as f64 + 0.5 + mi, origin[1] as f64 + 0.5 + mj],
                 cov_px2: [
-                    suu / n - cu * cu + 1.0 / 12.0,
-                    suv / n - cu * cv,
-                    svv / n - cv * cv + 1.0 / 12.0,
+                    self.sii as f64 / n - mi * mi + 1.0 / 12.0,
+                    self.sij as f64 / n - mi * mj,
+                    self.sjj as f64 / n - mj * mj + 1.0 / 12.0,
                 ],
             }
         })
@@ -272,14 +289,13 @@ impl LocalMask {
 
     /// Moments of the set pixels; `None` when there are none.
     pub fn moments(&self) -> Option<Moments> {
-        let (u0, v0, w) = (self.u0 as f64 + 0.5, self.v0 as f64 + 0.5, self.width);
-        Moments::of(
-            self.set
-                .iter()
-                .enumerate()
-                .filter(|(_, s)| **s)
-                .map(|(k, _)| ((k % w) as f64 + u0, (k / w) as f64 + v0)),
-        )
+        let mut sums = PixelSums::default();
+        for (j, row) in self.set.chunks_exact(self.width.max(1)).enumerate() {
+            for (i, _) in row.iter().enumerate().filter(|(_, s)| **s) {
+                sums.add(i, j);
+            }
+        }
+        sums.moments([self.u0, self.v0])
     }
 
     /// The through-holes: 4-connected sets of unset pixels that do not reach the raster's
@@ -290,9 +306,11 @@ impl LocalMask {
         let mut id = vec![0u32; w * h];
         let mut stack = Vec::new();
         // the outside: every unset pixel reachable from the border
-        for k in 0..w * h {
-            let (i, j) = (k % w, k / w);
-            if (i == 0 || j == 0 || i + 1 == w || j + 1 == h) && !self.set[k] && id[k] == 0 {
+        let border = (0..w)
+            .flat_map(|i| [i, (h.max(1) - 1) * w + i])
+            .chain((0..h).flat_map(|j| [j * w, j * w + w.max(1) - 1]));
+        for k in border {
+            if k < w * h && !self.set[k] && id[k] == 0 {
                 self.flood(k, OUTSIDE, &mut id, &mut stack);
             }
         }
@@ -307,42 +325,50 @@ impl LocalMask {
                 next += 1;
             }
         }
-        let (u0, v0) = (self.u0 as f64 + 0.5, self.v0 as f64 + 0.5);
+        // one pass over the raster for all the holes' sums
+        let mut sums = vec![PixelSums::default(); next as usize];
+        for (j, row) in id.chunks_exact(w.max(1)).enumerate() {
+            for (i, &x) in row.iter().enumerate() {
+                if x != 0 && x != OUTSIDE {
+                    sums[x as usize].add(i, j);
+                }
+            }
+        }
         let mut out: Vec<Moments> = holes
             .into_iter()
-            .filter_map(|hole| {
-                Moments::of(
-                    id.iter()
-                        .enumerate()
-                        .filter(|(_, x)| **x == hole)
-                        .map(|(k, _)| ((k % w) as f64 + u0, (k / w) as f64 + v0)),
-                )
-            })
+            .filter_map(|hole| sums[hole as usize].moments([self.u0, self.v0]))
             .collect();
         out.sort_by(|a, b| b.area_px.total_cmp(&a.area_px));
         out
     }
 
     /// Gives `value` to the 4-connected unset pixels around `start`; returns how many.
-    fn flood(&self, start: usize, value: u32, id: &mut [u32], stack: &mut Vec<usize>) -> usize {
+    fn flood(
+        &self,
+        start: usize,
+        value: u32,
+        id: &mut [u32],
+        stack: &mut Vec<(usize, usize)>,
+    ) -> usize {
         let (w, h) = (self.width, self.height);
         id[start] = value;
         stack.clear();
-        stack.push(start);
+        // pixels are stacked with their column and row: no division per pixel
+        stack.push((start % w, start / w));
         let mut n = 0;
-        while let Some(k) = stack.pop() {
+        while let Some((i, j)) = stack.pop() {
             n += 1;
-            let (i, j) = (k % w, k / w);
             let near = [
-                (i > 0).then(|| k - 1),
-                (i + 1 < w).then(|| k + 1),
-                (j > 0).then(|| k - w),
-                (j + 1 < h).then(|| k + w),
+                (i > 0).then(|| (i - 1, j)),
+                (i + 1 < w).then(|| (i + 1, j)),
+                (j > 0).then(|| (i, j - 1)),
+                (j + 1 < h).then(|| (i, j + 1)),
             ];
-            for q in near.into_iter().flatten() {
+            for (a, b) in near.into_iter().flatten() {
+                let q = b * w + a;
                 if !self.set[q] && id[q] == 0 {
                     id[q] = value;
-                    stack.push(q);
+                    stack.push((a, b));
                 }
             }
         }

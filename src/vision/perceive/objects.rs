@@ -276,18 +276,27 @@ fn row_spans(view: &TableView, inner_size_m: [f64; 2], w: u32, h: u32) -> Vec<Op
             }
         }
     }
-    (0..h)
-        .map(|v| {
-            let y = f64::from(v) + 0.5;
-            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            for k in 0..poly.len() {
-                let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
-                if (a[1] <= y) != (b[1] <= y) {
-                    let x = a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
-                    lo = lo.min(x);
-                    hi = hi.max(x);
-                }
-            }
+    // each edge's crossings with the rows' centre lines y = v + 0.5 it spans, widening
+    // those rows' intervals: the work of the edges' lengths, not rows times edges
+    let mut bounds = vec![(f64::INFINITY, f64::NEG_INFINITY); h as usize];
+    for k in 0..poly.len() {
+        let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+        // rows with a[1] <= y < b[1] or b[1] <= y < a[1]
+        let (top, bottom) = (a[1].min(b[1]), a[1].max(b[1]));
+        let first = (top - 0.5).ceil().max(0.0);
+        let last = ((bottom - 0.5).ceil() - 1.0).min(f64::from(h) - 1.0);
+        let mut v = first;
+        while v <= last {
+            let y = v + 0.5;
+            let x = a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+            let row = &mut bounds[v as usize];
+            *row = (row.0.min(x), row.1.max(x));
+            v += 1.0;
+        }
+    }
+    bounds
+        .into_iter()
+        .map(|(lo, hi)| {
             // columns whose centre u + 0.5 lies in [lo, hi]
             (lo <= hi).then(|| {
                 let a = (lo - 0.5).ceil().clamp(0.0, f64::from(w)) as u32;
