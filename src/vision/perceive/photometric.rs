@@ -63,9 +63,10 @@ const SATURATED: f64 = 255.0;
 const STEP_M: f64 = 3e-5;
 const STEP_RAD: f64 = 0.004;
 /// Levenberg-Marquardt iterations at most (each one render, four for a compact silhouette),
-/// and the step below which the
-/// fit has converged (metres, radians).
-const MAX_ITERATIONS: usize = 6;
+/// and the step below which the fit has converged (metres, radians). A compact silhouette's
+/// fit can take more than 6 (at 6, 18 of 49 settled #6 parts of seed 1 stopped short of
+/// converging, each otherwise well defined); an elongated part's takes one or two.
+const MAX_ITERATIONS: usize = 12;
 const CONVERGED_M: f64 = 5e-6;
 const CONVERGED_RAD: f64 = 1e-3;
 /// An elongated part's fit stops after an accepted step below these (metres, radians).
