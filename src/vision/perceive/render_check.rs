@@ -256,9 +256,9 @@ impl RenderCheck<'_> {
     }
 
     /// The measures of the part at `placement` against the blob (`obs_mask`, its moments):
-    /// its imaged silhouette (the blob it would leave in the image) against the blob's; the
+    /// its imaged silhouette (the blob it would leave in the image) against the blob; the
     /// binary render `mask` (with `hidden` pixels outside the inner area) stands in where
-    /// the grey levels fix no imaged one.
+    /// no imaged one can be made (the window would not project, or misses the blob).
     fn scored(
         &self,
         t_table_part: &Isometry3<f64>,
