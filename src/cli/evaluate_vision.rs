@@ -14,9 +14,7 @@ use pickcell::pictures::perception::perception_picture;
 use pickcell::precompute::CellBundle;
 use pickcell::sim::light_table::{LightTableSim, SimParams};
 use pickcell::sim::vision_score::{ImageScore, ScoreParams, VisionScore, score_image};
-use pickcell::vision::PinholeCamera;
 use pickcell::vision::perceive::{PerceptionModel, PerceptionParams, perceive};
-use pickcell::vision::render::Renderer;
 use pickcell::vision::segment::Mono8Image;
 
 /// What to evaluate.
@@ -49,10 +47,6 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
         },
     )
     .context("the light-table simulation")?;
-    // for the debug pictures' outlines only
-    let renderer = args
-        .debug_dir
-        .map(|_| Renderer::new(&PinholeCamera::from_spec(&cell.file.camera)));
     let params = PerceptionParams::default();
     let model = PerceptionModel::new(cell, &bundle.content.reference, &params);
     if let Some(d) = args.debug_dir {
@@ -69,7 +63,6 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
     std::thread::scope(|s| {
         for t in 0..threads {
             let (sim, model, bar, results, failures) = (&sim, &model, &bar, &results, &failures);
-            let renderer = renderer.as_ref();
             s.spawn(move || {
                 for index in (t..args.images).step_by(threads) {
                     let (image, labels) = sim.image_with_labels(args.seed, index as u64);
@@ -97,13 +90,9 @@ pub fn run(cell: &Cell, bundle_path: &Path, args: &EvalArgs) -> anyhow::Result<E
                     let took = t0.elapsed().as_secs_f64();
                     let score = score_image(&scene, &image.truth, &labels, &ScoreParams::default());
                     if let Some(d) = args.debug_dir
-                        && let Some(renderer) = renderer
                         && (index < args.debug_count || score.false_identifications > 0)
                     {
-                        let view = scene.markers.as_ref().map_or(model.nominal, |m| m.view);
-                        let poses: Vec<_> = model.db.poses.iter().map(|p| p.t_table_part).collect();
-                        let pic =
-                            perception_picture(&img, &scene, &view, renderer, model.mesh, &poses);
+                        let pic = perception_picture(&img, &scene, model);
                         let _ = pic.save(d.join(format!("debug_{index:04}.png")));
                     }
                     results

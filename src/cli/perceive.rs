@@ -9,11 +9,9 @@ use anyhow::Context;
 use pickcell::cell::Cell;
 use pickcell::pictures::perception::perception_picture;
 use pickcell::precompute::CellBundle;
-use pickcell::vision::PinholeCamera;
 use pickcell::vision::perceive::{
     ObjectClass, PerceptionModel, PerceptionParams, SceneReport, perceive,
 };
-use pickcell::vision::render::Renderer;
 use pickcell::vision::segment::Mono8Image;
 
 /// Perceives `image` in `cell`, with the bundle at `bundle_path`.
@@ -44,17 +42,7 @@ pub fn run(
         print_summary(image, &scene, took);
     }
     if let Some(out) = debug {
-        // for the picture's outlines of the identified parts
-        let renderer = Renderer::new(&PinholeCamera::from_spec(&cell.file.camera));
-        let view = scene.markers.as_ref().map_or(model.nominal, |m| m.view);
-        let poses: Vec<_> = bundle
-            .content
-            .reference
-            .poses
-            .iter()
-            .map(|p| p.t_table_part)
-            .collect();
-        perception_picture(&img, &scene, &view, &renderer, &cell.part.mesh, &poses)
+        perception_picture(&img, &scene, &model)
             .save(out)
             .with_context(|| format!("cannot write {}", out.display()))?;
         if !json {

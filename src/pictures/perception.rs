@@ -11,9 +11,7 @@
 use image::RgbImage;
 
 use crate::pictures::Canvas;
-use crate::vision::TableView;
-use crate::vision::perceive::{ObjectClass, Reason, Scene};
-use crate::vision::render::Renderer;
+use crate::vision::perceive::{ObjectClass, PerceptionModel, Reason, Scene};
 use crate::vision::segment::Mono8Image;
 
 const GREEN: [u8; 3] = [40, 220, 60];
@@ -32,16 +30,11 @@ pub fn reason_colour(r: Option<Reason>) -> [u8; 3] {
     }
 }
 
-/// The debug picture of `scene`, perceived in `img` through `view`. `renderer` (the cell
-/// camera's) and `mesh` draw the identified parts where they were found.
-pub fn perception_picture(
-    img: &Mono8Image,
-    scene: &Scene,
-    view: &TableView,
-    renderer: &Renderer,
-    mesh: &crate::geometry::TriMesh,
-    t_table_part: &[nalgebra::Isometry3<f64>],
-) -> RgbImage {
+/// The debug picture of `scene`, perceived in `img` with `model`: the identified parts'
+/// silhouettes drawn where they were found, through the camera pose the markers fixed (the
+/// nominal one without markers).
+pub fn perception_picture(img: &Mono8Image, scene: &Scene, model: &PerceptionModel) -> RgbImage {
+    let view = &scene.markers.as_ref().map_or(model.nominal, |m| m.view);
     let (w, h) = (img.width(), img.height());
     let mut canvas = Canvas::new(w, h, [0, 0, 0]);
     for (p, &g) in canvas.image.pixels_mut().zip(img.pixels()) {
@@ -50,7 +43,6 @@ pub fn perception_picture(
         *p = image::Rgb([g, g, g]);
     }
     let thick = i64::from(w.max(h) / 800).max(2);
-    let t_camera_table = view.t_table_camera.inverse();
     for o in &scene.objects {
         let colour = reason_colour(o.reason);
         match &o.class {
@@ -60,10 +52,11 @@ pub fn perception_picture(
                 ..
             } => {
                 let place = placement.t_table_place();
-                if let Some(t) = t_table_part.get(*stable_pose)
-                    && let Some(m) = renderer.render_part(mesh, &(t_camera_table * place * t))
+                if let Some(pose) = model.db.poses.get(*stable_pose)
+                    && let Some((u0, v0, width, height, set)) =
+                        model.part_pixels(view, &(place * pose.t_table_part))
                 {
-                    draw_outline(&mut canvas, &m.hit, m.u0, m.v0, m.width, m.height, colour);
+                    draw_outline(&mut canvas, &set, [u0, v0], [width, height], colour);
                 }
                 let origin = [placement.x_m, placement.y_m];
                 let (s, c) = placement.yaw_rad.sin_cos();
@@ -137,20 +130,17 @@ fn turned_cross(
 fn draw_outline(
     canvas: &mut Canvas,
     set: &[bool],
-    u0: u32,
-    v0: u32,
-    w: u32,
-    h: u32,
+    [u0, v0]: [i64; 2],
+    [w, h]: [usize; 2],
     colour: [u8; 3],
 ) {
-    let (w, h) = (w as usize, h as usize);
     let at = |i: i64, j: i64| {
         i >= 0 && j >= 0 && (i as usize) < w && (j as usize) < h && set[j as usize * w + i as usize]
     };
     for j in 0..h as i64 {
         for i in 0..w as i64 {
             if at(i, j) && !(at(i - 1, j) && at(i + 1, j) && at(i, j - 1) && at(i, j + 1)) {
-                canvas.rect(i64::from(u0) + i, i64::from(v0) + j, 1, 1, colour);
+                canvas.rect(u0 + i, v0 + j, 1, 1, colour);
             }
         }
     }

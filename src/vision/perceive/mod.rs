@@ -190,6 +190,28 @@ impl<'a> PerceptionModel<'a> {
     }
 }
 
+impl PerceptionModel<'_> {
+    /// The pixels of `view`'s image whose centres the part at `t_table_part` (table frame)
+    /// covers, in the box of its projected vertices cut to the image: `(u0, v0, width,
+    /// height, set)`, `set` row-major (for pictures of what was found). `None` when the part
+    /// is not in front of the camera or not in the image.
+    pub fn part_pixels(
+        &self,
+        view: &TableView,
+        t_table_part: &Isometry3<f64>,
+    ) -> Option<(i64, i64, usize, usize, Vec<bool>)> {
+        let part = coverage::PartMesh {
+            mesh: self.mesh,
+            neighbours: &self.mesh_neighbours,
+        };
+        coverage::silhouette(
+            &view.camera,
+            part,
+            &(view.t_table_camera.inverse() * t_table_part),
+        )
+    }
+}
+
 /// Perceives one image (paper 6.1): threshold and label, find the markers and the camera pose
 /// they fix, and identify and localise every object. With fewer than three markers found, the
 /// scene has no `markers` and every object is an obstacle ("no markers on image"), placed
