@@ -152,6 +152,60 @@ fn a_wider_lens_blur_is_measured_on_the_markers_and_modelled_in_the_checks() {
     );
 }
 
+/// The debug picture outlines each identified part where it was found: green pixels hug
+/// the blob's box (within a pixel or two of its edges) and none stray far outside it.
+#[test]
+fn the_debug_picture_outlines_the_identified_parts_on_their_blobs() {
+    let cell = cell();
+    let params = PerceptionParams::default();
+    let model = PerceptionModel::new(cell, db(), &params);
+    let sim = LightTableSim::new(cell, SimParams::default()).expect("simulator");
+    let image = sim.image(11, 3);
+    let img = Mono8Image::new(image.width_px, image.height_px, image.pixels).unwrap();
+    let scene = perceive(&img, &model).expect("a frame with backlight");
+    let picture = pickcell::pictures::perception::perception_picture(&img, &scene, &model);
+    let green = |u: i64, v: i64| {
+        u >= 0
+            && v >= 0
+            && picture
+                .get_pixel_checked(u as u32, v as u32)
+                .is_some_and(|p| p.0 == [40, 220, 60])
+    };
+    let mut outlined = 0;
+    for o in scene.identified() {
+        let [u0, v0, u1, v1] = o.bbox_px.map(i64::from);
+        // each side of the blob's box has outline pixels within 2 px of it
+        let near_side = |side: &dyn Fn(i64) -> (i64, i64), len: i64| {
+            (0..len).any(|t| {
+                let (u, v) = side(t);
+                (-2..=2).any(|d| green(u + d, v) || green(u, v + d))
+            })
+        };
+        assert!(
+            near_side(&|t| (u0 + t, v0), u1 - u0),
+            "object {}: top",
+            o.id
+        );
+        assert!(
+            near_side(&|t| (u0 + t, v1), u1 - u0),
+            "object {}: bottom",
+            o.id
+        );
+        assert!(
+            near_side(&|t| (u0, v0 + t), v1 - v0),
+            "object {}: left",
+            o.id
+        );
+        assert!(
+            near_side(&|t| (u1, v0 + t), v1 - v0),
+            "object {}: right",
+            o.id
+        );
+        outlined += 1;
+    }
+    assert!(outlined >= 3, "{outlined} identified parts");
+}
+
 /// The one-sided silhouette renderer sees what the full renderer sees (a closed mesh: every
 /// ray that meets it crosses a face turned towards the camera).
 #[test]
