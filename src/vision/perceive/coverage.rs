@@ -48,14 +48,7 @@ pub(crate) fn coverage(
     part: PartMesh,
     t_camera_part: &Isometry3<f64>,
 ) -> Option<Coverage> {
-    let projected = Projected::of(camera, part.mesh, t_camera_part)?;
-    // one sub-pixel of margin on each side, for the shifted sums
-    let (sw, sh) = (
-        window.width * SUPERSAMPLE + 2,
-        window.height * SUPERSAMPLE + 2,
-    );
-    let mut mask = vec![0u8; sw * sh];
-    let filled = projected.fill(part, &mut mask, sw, [window.u0, window.v0], SUPERSAMPLE);
+    let (mask, sw, filled) = sub_pixel_mask(camera, window, part, t_camera_part)?;
     Some(block_sums(&mask, sw, window, filled))
 }
 
@@ -66,6 +59,19 @@ pub(crate) fn coverage_value(
     part: PartMesh,
     t_camera_part: &Isometry3<f64>,
 ) -> Option<Vec<f32>> {
+    let (mask, sw, filled) = sub_pixel_mask(camera, window, part, t_camera_part)?;
+    Some(block_values(&mask, sw, window, filled))
+}
+
+/// The window's sub-pixels that the part covers, with one sub-pixel of margin on each side
+/// (for the shifted sums): the mask, its width, and the box of the cells set (see
+/// [`Projected::fill`]).
+fn sub_pixel_mask(
+    camera: &PinholeCamera,
+    window: &PixelWindow,
+    part: PartMesh,
+    t_camera_part: &Isometry3<f64>,
+) -> Option<(Vec<u8>, usize, [i64; 4])> {
     let projected = Projected::of(camera, part.mesh, t_camera_part)?;
     let (sw, sh) = (
         window.width * SUPERSAMPLE + 2,
@@ -73,7 +79,7 @@ pub(crate) fn coverage_value(
     );
     let mut mask = vec![0u8; sw * sh];
     let filled = projected.fill(part, &mut mask, sw, [window.u0, window.v0], SUPERSAMPLE);
-    Some(block_values(&mask, sw, window, filled))
+    Some((mask, sw, filled))
 }
 
 /// The pixels of `camera`'s image whose centres `mesh` at `t_camera_part` covers, in the box

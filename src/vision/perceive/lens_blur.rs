@@ -26,6 +26,21 @@ const DISC_SIDES: usize = 128;
 /// Thickness of the modelled disc, metres: flat, but closed so that only its top shows.
 const DISC_THICKNESS_M: f64 = 1e-5;
 
+/// A marker's disc as a mesh, with its edges' neighbours: built once per cell.
+#[derive(Debug, Clone)]
+pub(crate) struct MarkerDisc {
+    mesh: TriMesh,
+    neighbours: Vec<[u32; 3]>,
+}
+
+impl MarkerDisc {
+    pub fn new(radius_m: f64) -> MarkerDisc {
+        let mesh = disc_mesh(radius_m);
+        let neighbours = mesh.edge_neighbours();
+        MarkerDisc { mesh, neighbours }
+    }
+}
+
 /// The median of the lens blur (pixels) measured on each marker seen whole (a marker
 /// recovered from its rim shares its blob with a part); `None` when none could be measured.
 pub(crate) fn from_markers(
@@ -33,17 +48,15 @@ pub(crate) fn from_markers(
     seg: &Segmentation,
     view: &TableView,
     markers: &[Marker],
-    radius_m: f64,
+    disc: &MarkerDisc,
 ) -> Option<f64> {
-    let disc = disc_mesh(radius_m);
-    let neighbours = disc.edge_neighbours();
     let unmeasured = Cell::new(None);
     let fit = PhotometricFit {
         image: img,
         view,
         part: PartMesh {
-            mesh: &disc,
-            neighbours: &neighbours,
+            mesh: &disc.mesh,
+            neighbours: &disc.neighbours,
         },
         dark_level: seg.threshold.level,
         seen: None,

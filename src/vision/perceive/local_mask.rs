@@ -3,6 +3,7 @@
 //! Observed blobs (from the segmentation's runs) and reference silhouettes (from their bit
 //! masks) go through the same code, so both are measured alike.
 
+use super::coverage::PixelWindow;
 use super::objects::InnerArea;
 use crate::vision::reference::Silhouette;
 use crate::vision::segment::{Mono8Image, Run};
@@ -237,6 +238,20 @@ impl LocalMask {
             }
         }
         (out, hidden)
+    }
+
+    /// The box holding this raster and `other`'s, `margin` pixels wider on every side.
+    pub fn window_around(&self, other: &LocalMask, margin: i64) -> PixelWindow {
+        let u0 = self.u0.min(other.u0) - margin;
+        let v0 = self.v0.min(other.v0) - margin;
+        let u1 = (self.u0 + self.width as i64).max(other.u0 + other.width as i64) + margin;
+        let v1 = (self.v0 + self.height as i64).max(other.v0 + other.height as i64) + margin;
+        PixelWindow {
+            u0,
+            v0,
+            width: (u1 - u0).max(0) as usize,
+            height: (v1 - v0).max(0) as usize,
+        }
     }
 
     /// The same pixels with `pad` more unset pixels around.

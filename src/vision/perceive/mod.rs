@@ -164,6 +164,8 @@ pub struct PerceptionModel<'a> {
     /// The triangle across each edge of the mesh's triangles
     /// ([`TriMesh::edge_neighbours`]), to fill its images from their outlines.
     pub mesh_neighbours: Vec<[u32; 3]>,
+    /// The markers' disc, to measure the lens blur on.
+    pub(crate) marker_disc: lens_blur::MarkerDisc,
     pub params: &'a PerceptionParams,
     /// The light table's inner size, metres.
     pub inner_size_m: [f64; 2],
@@ -177,8 +179,10 @@ impl<'a> PerceptionModel<'a> {
         db: &'a ReferenceDb,
         params: &'a PerceptionParams,
     ) -> PerceptionModel<'a> {
+        let markers = MarkerLayout::of_cell(cell);
         PerceptionModel {
-            markers: MarkerLayout::of_cell(cell),
+            marker_disc: lens_blur::MarkerDisc::new(markers.radius_m),
+            markers,
             nominal: TableView::nominal(cell),
             db,
             mesh: &cell.part.mesh,
@@ -200,15 +204,19 @@ impl PerceptionModel<'_> {
         view: &TableView,
         t_table_part: &Isometry3<f64>,
     ) -> Option<(i64, i64, usize, usize, Vec<bool>)> {
-        let part = coverage::PartMesh {
-            mesh: self.mesh,
-            neighbours: &self.mesh_neighbours,
-        };
         coverage::silhouette(
             &view.camera,
-            part,
+            self.part_mesh(),
             &(view.t_table_camera.inverse() * t_table_part),
         )
+    }
+
+    /// The part's mesh with its edges' neighbours, for the fills.
+    fn part_mesh(&self) -> coverage::PartMesh<'_> {
+        coverage::PartMesh {
+            mesh: self.mesh,
+            neighbours: &self.mesh_neighbours,
+        }
     }
 }
 
@@ -232,13 +240,8 @@ pub fn perceive(img: &Mono8Image, model: &PerceptionModel) -> Result<Scene, Perc
     let (markers, markers_error, objects) =
         match find_markers(img, &seg, &model.markers, &model.nominal) {
             Ok(fit) => {
-                let lens_blur_px = lens_blur::from_markers(
-                    img,
-                    &seg,
-                    &fit.view,
-                    &fit.markers,
-                    model.markers.radius_m,
-                );
+                let lens_blur_px =
+                    lens_blur::from_markers(img, &seg, &fit.view, &fit.markers, &model.marker_disc);
                 let objects =
                     perceive_objects(img, &seg, model, &fit.view, &fit.markers, lens_blur_px);
                 let markers = SceneMarkers {
@@ -401,10 +404,7 @@ pub fn perceive_objects(
         seg.height,
     );
     let check = render_check::RenderCheck {
-        part: coverage::PartMesh {
-            mesh: model.mesh,
-            neighbours: &model.mesh_neighbours,
-        },
+        part: model.part_mesh(),
         view: *view,
         area: &area,
         inner_size_m: model.inner_size_m,

@@ -373,8 +373,8 @@ impl PhotometricFit<'_> {
 
     /// The image's lens blur: the markers' ([`super::lens_blur`]); where they gave none,
     /// measured on `sharp` in `win` the first time, then remembered. A compact silhouette's
-    /// fit measures it again (its yaw rests on a feature a pixel or
-    /// two wide, whose grey levels the blur shapes).
+    /// fit measures it again (its yaw rests on a feature a pixel or two wide, whose grey
+    /// levels the blur shapes).
     fn lens_blur(&self, win: &Window, sharp: &[f32]) -> f64 {
         if let Some(sigma) = self.lens_blur_px.get()
             && !win.compact
@@ -543,19 +543,26 @@ impl PhotometricFit<'_> {
         height_m: f64,
         compact: bool,
     ) -> Option<Window> {
-        let m = WINDOW_MARGIN_PX;
-        let u0 = obs.u0.min(render.u0) - m;
-        let v0 = obs.v0.min(render.v0) - m;
-        let u1 = (obs.u0 + obs.width as i64).max(render.u0 + render.width as i64) + m;
-        let v1 = (obs.v0 + obs.height as i64).max(render.v0 + render.height as i64) + m;
+        let frame = obs.window_around(render, WINDOW_MARGIN_PX);
+        let PixelWindow {
+            u0,
+            v0,
+            width,
+            height,
+        } = frame;
         let (iw, ih) = (
             i64::from(self.image.width()),
             i64::from(self.image.height()),
         );
-        if u0 < 0 || v0 < 0 || u1 > iw || v1 > ih || u1 <= u0 || v1 <= v0 {
+        if u0 < 0
+            || v0 < 0
+            || u0 + width as i64 > iw
+            || v0 + height as i64 > ih
+            || width == 0
+            || height == 0
+        {
             return None;
         }
-        let (width, height) = ((u1 - u0) as usize, (v1 - v0) as usize);
         let near = near_mask(u0, v0, width, height, NEAR_PX, |u, v| {
             obs.get(u, v) || render.get(u, v)
         });
@@ -604,12 +611,7 @@ impl PhotometricFit<'_> {
             [(d * d + cc * cc) / det, (-d * b - cc * a) / det],
         ];
         Some(Window {
-            frame: PixelWindow {
-                u0,
-                v0,
-                width,
-                height,
-            },
+            frame,
             pixels,
             px_per_m,
             turn_px,

@@ -13,7 +13,6 @@ use std::cell::Cell;
 use nalgebra::Isometry3;
 
 use super::coverage;
-use super::coverage::PixelWindow;
 use super::local_mask::{LocalMask, Moments};
 use super::objects::InnerArea;
 use super::photometric::{BLUR_SIGMA_PX, blurred};
@@ -222,17 +221,8 @@ impl RenderCheck<'_> {
     ) -> Option<LocalMask> {
         let sigma = self.lens_blur_px.get().unwrap_or(BLUR_SIGMA_PX);
         // the blur's reach around the blob and the render
-        let m = (3.0 * sigma).ceil() as i64 + 1;
-        let u0 = obs_mask.u0.min(render.u0) - m;
-        let v0 = obs_mask.v0.min(render.v0) - m;
-        let u1 = (obs_mask.u0 + obs_mask.width as i64).max(render.u0 + render.width as i64) + m;
-        let v1 = (obs_mask.v0 + obs_mask.height as i64).max(render.v0 + render.height as i64) + m;
-        let frame = PixelWindow {
-            u0,
-            v0,
-            width: (u1 - u0) as usize,
-            height: (v1 - v0) as usize,
-        };
+        let frame = obs_mask.window_around(render, (3.0 * sigma).ceil() as i64 + 1);
+        let (u0, v0) = (frame.u0, frame.v0);
         let t_camera_part = self.view.t_table_camera.inverse() * at.t_table_place() * t_table_part;
         let sharp = coverage::coverage_value(&self.view.camera, &frame, self.part, &t_camera_part)?;
         let c = blurred(&sharp, frame.width, frame.height, sigma);
